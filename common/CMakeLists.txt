@@ -1,0 +1,12 @@
+# tsdslam::common: file formats and evaluation around the pure core (no DDS here).
+add_library(tsdslam_common
+  src/carmen_log.cpp
+  src/trajectory_io.cpp
+  src/evaluation.cpp
+  src/map_io.cpp
+  src/config.cpp
+)
+add_library(tsdslam::common ALIAS tsdslam_common)
+target_include_directories(tsdslam_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(tsdslam_common PUBLIC tsdslam::slam PRIVATE PNG::PNG yaml-cpp)
+tsdslam_target_defaults(tsdslam_common)

@@ -1,0 +1,62 @@
+#pragma once
+// Scoring a trajectory: the relation metric of Kuemmerle et al. 2009 as described in
+// ../shared/datasets/README.md ("How to score a run"), and the absolute trajectory error.
+
+#include <string>
+#include <vector>
+
+#include "tsdslam/common/trajectory_io.hpp"
+#include "tsdslam/slam/pose2.hpp"
+
+namespace tsdslam::common {
+
+/// The true relative pose of the scan at stamp2_s in the frame of the scan at stamp1_s.
+struct Relation {
+  double stamp1_s = 0.0;
+  double stamp2_s = 0.0;
+  slam::Pose2 T_1_2;
+};
+
+/// Reads a relations file (`stamp1 stamp2 dx dy dz droll dpitch dyaw`, radians; dz, droll and
+/// dpitch are ignored in 2D). Throws std::runtime_error naming the file and line on bad input.
+std::vector<Relation> ReadRelations(const std::string& path);
+
+/// Relation errors over the matched relations; population standard deviations (divide by N).
+/// All figures are zero when no relation matched.
+struct RelationErrors {
+  int relations_total = 0;
+  int relations_matched = 0;
+  double translation_mean_m = 0.0;
+  double translation_std_m = 0.0;
+  double rotation_mean_deg = 0.0;
+  double rotation_std_deg = 0.0;
+  double translation_max_m = 0.0;
+  double rotation_max_deg = 0.0;
+};
+
+/// Scores `estimate` against `relations`: a relation matches when both stamps have an estimated
+/// pose within max_stamp_gap_s (the nearest one is used); its translational error is
+/// |t(inverse(T1) * T2) - t(relation)| and its rotational error the absolute wrapped heading
+/// difference. The estimate need not be sorted.
+RelationErrors EvaluateRelations(const Trajectory& estimate, const std::vector<Relation>& relations,
+                                 double max_stamp_gap_s = 0.05);
+
+/// Position error of an estimate against a reference trajectory.
+struct AteResult {
+  /// Reference poses that had an estimated pose within the stamp gap.
+  int matched = 0;
+  double rmse_m = 0.0;
+  double mean_m = 0.0;
+  double max_m = 0.0;
+  /// The rigid transform applied to the estimate before comparing (identity without alignment).
+  slam::Pose2 T_reference_estimate;
+};
+
+/// Absolute trajectory error over the reference poses that have an estimated pose within
+/// max_stamp_gap_s (the nearest one). Without alignment positions are compared as they are (runs
+/// start at the known start pose); with align_se2 the least-squares rigid 2D transform (no scale)
+/// is fitted to the matched positions first. All figures are zero when nothing matched.
+AteResult AbsoluteTrajectoryError(const Trajectory& estimate, const Trajectory& reference,
+                                  bool align_se2, double max_stamp_gap_s = 0.05);
+
+}  // namespace tsdslam::common

@@ -1,0 +1,166 @@
+#include "tsdslam/common/config.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <iomanip>
+#include <functional>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+namespace tsdslam::common {
+namespace {
+
+// One key of the YAML file, bound to a field of a config instance.
+struct Field {
+  std::string section;
+  std::string key;
+  std::string comment;
+  std::function<void(const YAML::Node&)> read;
+  std::function<std::string()> write;
+};
+
+template <typename T>
+Field Bind(const std::string& section, const std::string& key, T* value, const std::string& comment) {
+  Field f;
+  f.section = section;
+  f.key = key;
+  f.comment = comment;
+  f.read = [value](const YAML::Node& node) { *value = node.as<T>(); };
+  f.write = [value]() {
+    std::ostringstream out;
+    out << std::setprecision(12);
+    if constexpr (std::is_same_v<T, bool>) {
+      out << (*value ? "true" : "false");
+    } else {
+      out << *value;
+    }
+    return out.str();
+  };
+  return f;
+}
+
+std::vector<Field> Fields(slam::SlamConfig* c) {
+  auto& g = c->grid;
+  auto& i = c->integration;
+  auto& l = c->localizer;
+  auto& r = l.registration;
+  auto& k = l.correlative;
+  return {
+      Bind("grid", "cell_size_m", &g.cell_size_m, "edge length of a TSD cell"),
+      Bind("grid", "partition_cells", &g.partition_cells, "cells per partition side (power of two); partitions are allocated on first touch"),
+      Bind("grid", "truncation_m", &g.truncation_m, "truncation radius of the signed distance"),
+      Bind("grid", "thin_wall_depth_m", &g.thin_wall_depth_m, "inferred distances deeper behind a surface never erase observed free space (keep below half the thinnest wall)"),
+      Bind("grid", "max_weight", &g.max_weight, "cap of a cell's running-average weight (lower adapts faster to change)"),
+      Bind("integration", "max_range_m", &i.max_range_m, "returns farther than this are not integrated (they still clear free space)"),
+      Bind("integration", "no_return_clear_m", &i.no_return_clear_m, "beams without a return clear free space up to this range (0: off)"),
+      Bind("localizer", "use_odometry", &l.use_odometry, "predict the pose from the scans' odometry when present"),
+      Bind("localizer", "match_max_range_m", &l.match_max_range_m, "scan points farther than this are not matched"),
+      Bind("localizer", "model_fov_margin_rad", &l.model_fov_margin_rad, "the virtual scan widens the sensor's field of view by this on each side"),
+      Bind("localizer", "model_max_increment_rad", &l.model_max_increment_rad, "largest angle between two rays of the virtual scan"),
+      Bind("localizer", "integrate_min_translation_m", &l.integrate_min_translation_m, "integrate a scan only after this much translation since the last integrated one"),
+      Bind("localizer", "integrate_min_rotation_rad", &l.integrate_min_rotation_rad, "... or this much rotation (compared as |sin|)"),
+      Bind("localizer", "use_correlative", &l.use_correlative, "pre-align every scan with the correlative search before ICP"),
+      Bind("localizer", "no_odometry_window_translation_m", &l.no_odometry_window_translation_m, "correlative window half-width without odometry"),
+      Bind("localizer", "no_odometry_window_rotation_rad", &l.no_odometry_window_rotation_rad, "correlative window half-angle without odometry"),
+      Bind("localizer", "no_odometry_sigma_translation_m", &l.no_odometry_sigma_translation_m, "uncertainty of the prediction without odometry"),
+      Bind("localizer", "no_odometry_sigma_rotation_rad", &l.no_odometry_sigma_rotation_rad, "uncertainty of the predicted heading without odometry"),
+      Bind("localizer", "raycast_max_range_m", &l.raycast.max_range_m, "virtual-scan rays give up after this distance"),
+      Bind("registration", "max_iterations", &r.max_iterations, "ICP iterations at most"),
+      Bind("registration", "initial_gate_m", &r.initial_gate_m, "correspondence distance gate of the first ICP iteration"),
+      Bind("registration", "final_gate_m", &r.final_gate_m, "the gate shrinks to this"),
+      Bind("registration", "gate_shrink_per_iteration", &r.gate_shrink_per_iteration, "factor applied to the gate each iteration"),
+      Bind("registration", "cauchy_scale_m", &r.cauchy_scale_m, "scale of the Cauchy weight on point-to-line residuals"),
+      Bind("registration", "converged_translation_m", &r.converged_translation_m, "ICP stops when an update moves less than this ..."),
+      Bind("registration", "converged_rotation_rad", &r.converged_rotation_rad, "... and turns less than this"),
+      Bind("registration", "point_sigma_m", &r.point_sigma_m, "expected noise of a point-to-line residual"),
+      Bind("registration", "prior_sigma_translation_m", &r.prior_sigma_translation_m, "uncertainty of the odometry prediction (decides unconstrained directions)"),
+      Bind("registration", "prior_sigma_rotation_rad", &r.prior_sigma_rotation_rad, "uncertainty of the odometry heading"),
+      Bind("registration", "min_inliers", &r.min_inliers, "a registration with fewer inliers is judged failed (not integrated)"),
+      Bind("registration", "min_inlier_ratio", &r.min_inlier_ratio, "... or with a smaller fraction of the scan matched"),
+      Bind("registration", "max_rms_m", &r.max_rms_m, "... or with a larger point-to-line RMS"),
+      Bind("correlative", "window_translation_m", &k.window_translation_m, "search half-width around the odometry prediction"),
+      Bind("correlative", "window_rotation_rad", &k.window_rotation_rad, "search half-angle around the predicted heading"),
+      Bind("correlative", "coarse_step_m", &k.coarse_step_m, "coarse search step (and likelihood kernel width)"),
+      Bind("correlative", "coarse_step_rad", &k.coarse_step_rad, "coarse angular step"),
+      Bind("correlative", "fine_step_m", &k.fine_step_m, "fine search step"),
+      Bind("correlative", "fine_step_rad", &k.fine_step_rad, "fine angular step"),
+      Bind("correlative", "candidates", &k.candidates, "coarse candidates refined at the fine level"),
+      Bind("correlative", "max_points", &k.max_points, "scan points used by the search at most (evenly subsampled)"),
+      Bind("correlative", "prior_sigma_translation_m", &k.prior_sigma_translation_m, "prior towards the prediction: translation sigma"),
+      Bind("correlative", "prior_sigma_rotation_rad", &k.prior_sigma_rotation_rad, "prior towards the prediction: heading sigma"),
+      Bind("correlative", "prior_weight", &k.prior_weight, "score lost per squared sigma away from the prediction"),
+      Bind("occupancy", "min_weight", &c->occupancy.min_weight, "cells with less weight stay unknown in the exported grid"),
+      Bind("footprint", "margin_m", &c->footprint.margin_m, "beams ending this close in front of another robot count as hitting it"),
+      Bind("footprint", "robot_half_size_m", &c->robot_half_size_m, "half-size of each robot's square footprint"),
+  };
+}
+
+}  // namespace
+
+void ApplyConfigYaml(const std::string& yaml_text, slam::SlamConfig* config) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(std::string("config is not valid YAML: ") + e.what());
+  }
+  if (root.IsNull()) return;
+  if (!root.IsMap()) throw std::runtime_error("config: the top level must be a map of sections");
+  std::vector<Field> fields = Fields(config);
+  std::set<std::string> sections;
+  for (const auto& f : fields) sections.insert(f.section);
+  for (const auto& section : root) {
+    const std::string name = section.first.as<std::string>();
+    if (!sections.count(name)) throw std::runtime_error("config: unknown section '" + name + "'");
+    if (!section.second.IsMap()) throw std::runtime_error("config: section '" + name + "' must be a map");
+    for (const auto& entry : section.second) {
+      const std::string key = entry.first.as<std::string>();
+      auto it = std::find_if(fields.begin(), fields.end(),
+                             [&](const Field& f) { return f.section == name && f.key == key; });
+      if (it == fields.end()) throw std::runtime_error("config: unknown key '" + name + "." + key + "'");
+      try {
+        it->read(entry.second);
+      } catch (const YAML::Exception&) {
+        throw std::runtime_error("config: bad value for '" + name + "." + key + "'");
+      }
+    }
+  }
+  if (const std::string why = config->validate(); !why.empty()) {
+    throw std::runtime_error("config: " + why);
+  }
+}
+
+slam::SlamConfig LoadConfigFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open config file " + path);
+  std::stringstream text;
+  text << in.rdbuf();
+  slam::SlamConfig config;
+  try {
+    ApplyConfigYaml(text.str(), &config);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  return config;
+}
+
+std::string ConfigToYaml(const slam::SlamConfig& config) {
+  slam::SlamConfig copy = config;
+  std::ostringstream out;
+  out << "# tsdslam SLAM settings. Every key is optional: a missing key keeps its default.\n";
+  std::string section;
+  for (const Field& f : Fields(&copy)) {
+    if (f.section != section) {
+      section = f.section;
+      out << "\n" << section << ":\n";
+    }
+    out << "  # " << f.comment << "\n  " << f.key << ": " << f.write() << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace tsdslam::common

@@ -1,0 +1,152 @@
+#include "tsdslam/common/evaluation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <limits>
+#include <tuple>
+#include <utility>
+
+namespace tsdslam::common {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+/// Finds the pose nearest in time in a trajectory that need not be sorted.
+class StampIndex {
+ public:
+  explicit StampIndex(const Trajectory& trajectory) {
+    order_.reserve(trajectory.size());
+    for (size_t i = 0; i < trajectory.size(); ++i) order_.emplace_back(trajectory[i].stamp_s, i);
+    std::sort(order_.begin(), order_.end());
+  }
+
+  /// Index of the pose nearest to stamp_s if it lies within max_gap_s, otherwise -1.
+  long Nearest(double stamp_s, double max_gap_s) const {
+    const auto after =
+        std::lower_bound(order_.begin(), order_.end(), std::make_pair(stamp_s, size_t{0}));
+    // Only the neighbours on either side of the insertion point can be nearest.
+    long best = -1;
+    double best_gap_s = std::numeric_limits<double>::infinity();
+    if (after != order_.end()) {
+      best_gap_s = after->first - stamp_s;
+      best = static_cast<long>(after->second);
+    }
+    if (after != order_.begin() && stamp_s - std::prev(after)->first < best_gap_s) {
+      best_gap_s = stamp_s - std::prev(after)->first;
+      best = static_cast<long>(std::prev(after)->second);
+    }
+    return best_gap_s <= max_gap_s ? best : -1;
+  }
+
+ private:
+  std::vector<std::pair<double, size_t>> order_;  // (stamp, index into the trajectory)
+};
+
+/// Mean and population standard deviation (two passes, for accuracy with many samples).
+std::pair<double, double> MeanAndStd(const std::vector<double>& values) {
+  if (values.empty()) return {0.0, 0.0};
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  const double mean = sum / static_cast<double>(values.size());
+  double squares = 0.0;
+  for (double v : values) squares += (v - mean) * (v - mean);
+  return {mean, std::sqrt(squares / static_cast<double>(values.size()))};
+}
+
+/// The rigid transform T_ref_est minimising sum |T_ref_est * p_est - p_ref|^2 (the closed form
+/// of Horn / Umeyama without scale, which in 2D reduces to one atan2).
+slam::Pose2 FitRigid2d(const std::vector<Eigen::Vector2d>& points_est,
+                       const std::vector<Eigen::Vector2d>& points_ref) {
+  Eigen::Vector2d centroid_est = Eigen::Vector2d::Zero(), centroid_ref = Eigen::Vector2d::Zero();
+  for (size_t i = 0; i < points_est.size(); ++i) {
+    centroid_est += points_est[i];
+    centroid_ref += points_ref[i];
+  }
+  centroid_est /= static_cast<double>(points_est.size());
+  centroid_ref /= static_cast<double>(points_ref.size());
+  double dot = 0.0, cross = 0.0;
+  for (size_t i = 0; i < points_est.size(); ++i) {
+    const Eigen::Vector2d e = points_est[i] - centroid_est, r = points_ref[i] - centroid_ref;
+    dot += e.dot(r);
+    cross += e.x() * r.y() - e.y() * r.x();
+  }
+  // atan2(0, 0) = 0: with a single point (or all points equal) the rotation is unobservable.
+  const double theta = std::atan2(cross, dot);
+  slam::Pose2 T_ref_est{0.0, 0.0, theta};
+  const Eigen::Vector2d t = centroid_ref - T_ref_est.rotation() * centroid_est;
+  T_ref_est.x = t.x();
+  T_ref_est.y = t.y();
+  return T_ref_est;
+}
+
+}  // namespace
+
+std::vector<Relation> ReadRelations(const std::string& path) {
+  const std::vector<NumberRow> rows = ReadNumberRows(path, 8);
+  std::vector<Relation> relations;
+  relations.reserve(rows.size());
+  for (const NumberRow& row : rows) {
+    const std::vector<double>& v = row.values;
+    relations.push_back({v[0], v[1], slam::Pose2{v[2], v[3], slam::WrapAngle(v[7])}});
+  }
+  return relations;
+}
+
+RelationErrors EvaluateRelations(const Trajectory& estimate, const std::vector<Relation>& relations,
+                                 double max_stamp_gap_s) {
+  RelationErrors result;
+  result.relations_total = static_cast<int>(relations.size());
+  const StampIndex index(estimate);
+  std::vector<double> translation_errors_m, rotation_errors_deg;
+  translation_errors_m.reserve(relations.size());
+  rotation_errors_deg.reserve(relations.size());
+  for (const Relation& relation : relations) {
+    const long i1 = index.Nearest(relation.stamp1_s, max_stamp_gap_s);
+    const long i2 = index.Nearest(relation.stamp2_s, max_stamp_gap_s);
+    if (i1 < 0 || i2 < 0) continue;
+    const slam::Pose2 T_1_2 = slam::Between(estimate[static_cast<size_t>(i1)].pose,
+                                            estimate[static_cast<size_t>(i2)].pose);
+    translation_errors_m.push_back((T_1_2.translation() - relation.T_1_2.translation()).norm());
+    rotation_errors_deg.push_back(std::abs(slam::WrapAngle(T_1_2.theta - relation.T_1_2.theta)) *
+                                  kRadToDeg);
+  }
+  result.relations_matched = static_cast<int>(translation_errors_m.size());
+  if (result.relations_matched == 0) return result;
+  std::tie(result.translation_mean_m, result.translation_std_m) = MeanAndStd(translation_errors_m);
+  std::tie(result.rotation_mean_deg, result.rotation_std_deg) = MeanAndStd(rotation_errors_deg);
+  result.translation_max_m =
+      *std::max_element(translation_errors_m.begin(), translation_errors_m.end());
+  result.rotation_max_deg =
+      *std::max_element(rotation_errors_deg.begin(), rotation_errors_deg.end());
+  return result;
+}
+
+AteResult AbsoluteTrajectoryError(const Trajectory& estimate, const Trajectory& reference,
+                                  bool align_se2, double max_stamp_gap_s) {
+  AteResult result;
+  const StampIndex index(estimate);
+  std::vector<Eigen::Vector2d> points_est, points_ref;
+  for (const StampedPose& ref : reference) {
+    const long i = index.Nearest(ref.stamp_s, max_stamp_gap_s);
+    if (i < 0) continue;
+    points_est.push_back(estimate[static_cast<size_t>(i)].pose.translation());
+    points_ref.push_back(ref.pose.translation());
+  }
+  result.matched = static_cast<int>(points_est.size());
+  if (result.matched == 0) return result;
+  if (align_se2) result.T_reference_estimate = FitRigid2d(points_est, points_ref);
+
+  double sum_m = 0.0, sum_squares_m2 = 0.0;
+  for (size_t i = 0; i < points_est.size(); ++i) {
+    const double error_m = (result.T_reference_estimate * points_est[i] - points_ref[i]).norm();
+    sum_m += error_m;
+    sum_squares_m2 += error_m * error_m;
+    result.max_m = std::max(result.max_m, error_m);
+  }
+  result.mean_m = sum_m / result.matched;
+  result.rmse_m = std::sqrt(sum_squares_m2 / result.matched);
+  return result;
+}
+
+}  // namespace tsdslam::common

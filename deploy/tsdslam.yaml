@@ -1,0 +1,107 @@
+# tsdslam SLAM settings. Every key is optional: a missing key keeps its default.
+
+grid:
+  # edge length of a TSD cell
+  cell_size_m: 0.025
+  # cells per partition side (power of two); partitions are allocated on first touch
+  partition_cells: 32
+  # truncation radius of the signed distance
+  truncation_m: 0.075
+  # inferred distances deeper behind a surface never erase observed free space (keep below half the thinnest wall)
+  thin_wall_depth_m: 0.025
+  # cap of a cell's running-average weight (lower adapts faster to change)
+  max_weight: 32
+
+integration:
+  # returns farther than this are not integrated (they still clear free space)
+  max_range_m: 30
+  # beams without a return clear free space up to this range (0: off)
+  no_return_clear_m: 3
+
+localizer:
+  # predict the pose from the scans' odometry when present
+  use_odometry: true
+  # scan points farther than this are not matched
+  match_max_range_m: 30
+  # the virtual scan widens the sensor's field of view by this on each side
+  model_fov_margin_rad: 0.35
+  # largest angle between two rays of the virtual scan
+  model_max_increment_rad: 0.00873
+  # integrate a scan only after this much translation since the last integrated one
+  integrate_min_translation_m: 0.05
+  # ... or this much rotation (compared as |sin|)
+  integrate_min_rotation_rad: 0.03
+  # pre-align every scan with the correlative search before ICP
+  use_correlative: true
+  # correlative window half-width without odometry
+  no_odometry_window_translation_m: 0.8
+  # correlative window half-angle without odometry
+  no_odometry_window_rotation_rad: 0.45
+  # uncertainty of the prediction without odometry
+  no_odometry_sigma_translation_m: 0.5
+  # uncertainty of the predicted heading without odometry
+  no_odometry_sigma_rotation_rad: 0.3
+  # virtual-scan rays give up after this distance
+  raycast_max_range_m: 30
+
+registration:
+  # ICP iterations at most
+  max_iterations: 40
+  # correspondence distance gate of the first ICP iteration
+  initial_gate_m: 0.15
+  # the gate shrinks to this
+  final_gate_m: 0.06
+  # factor applied to the gate each iteration
+  gate_shrink_per_iteration: 0.8
+  # scale of the Cauchy weight on point-to-line residuals
+  cauchy_scale_m: 0.03
+  # ICP stops when an update moves less than this ...
+  converged_translation_m: 0.0001
+  # ... and turns less than this
+  converged_rotation_rad: 0.0001
+  # expected noise of a point-to-line residual
+  point_sigma_m: 0.02
+  # uncertainty of the odometry prediction (decides unconstrained directions)
+  prior_sigma_translation_m: 0.05
+  # uncertainty of the odometry heading
+  prior_sigma_rotation_rad: 0.03
+  # a registration with fewer inliers is judged failed (not integrated)
+  min_inliers: 20
+  # ... or with a smaller fraction of the scan matched
+  min_inlier_ratio: 0.1
+  # ... or with a larger point-to-line RMS
+  max_rms_m: 0.08
+
+correlative:
+  # search half-width around the odometry prediction
+  window_translation_m: 0.3
+  # search half-angle around the predicted heading
+  window_rotation_rad: 0.17
+  # coarse search step (and likelihood kernel width)
+  coarse_step_m: 0.08
+  # coarse angular step
+  coarse_step_rad: 0.025
+  # fine search step
+  fine_step_m: 0.02
+  # fine angular step
+  fine_step_rad: 0.005
+  # coarse candidates refined at the fine level
+  candidates: 3
+  # scan points used by the search at most (evenly subsampled)
+  max_points: 180
+  # prior towards the prediction: translation sigma
+  prior_sigma_translation_m: 0.1
+  # prior towards the prediction: heading sigma
+  prior_sigma_rotation_rad: 0.05
+  # score lost per squared sigma away from the prediction
+  prior_weight: 0.01
+
+occupancy:
+  # cells with less weight stay unknown in the exported grid
+  min_weight: 1
+
+footprint:
+  # beams ending this close in front of another robot count as hitting it
+  margin_m: 0.15
+  # half-size of each robot's square footprint
+  robot_half_size_m: 0.3

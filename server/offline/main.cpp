@@ -1,0 +1,176 @@
+// tsdslam-offline: TSD SLAM over recorded CARMEN logs as fast as it can, one robot per log, all
+// robots mapping into one shared map. main only parses, loads and runs.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "tsdslam/common/carmen_log.hpp"
+#include "tsdslam/common/config.hpp"
+#include "tsdslam/common/map_io.hpp"
+#include "tsdslam/common/trajectory_io.hpp"
+#include "tsdslam/slam/occupancy.hpp"
+#include "tsdslam/slam/sequential_slam.hpp"
+
+namespace {
+
+using namespace tsdslam;
+using Clock = std::chrono::steady_clock;
+
+double PeakMemoryMiB() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;  // KiB on Linux
+}
+
+struct Robot {
+  std::string name;
+  std::vector<slam::LaserScan> scans;
+  int index = 0;  // in the SequentialSlam
+  size_t next = 0;
+  common::Trajectory trajectory;
+  int failed = 0;
+};
+
+// Trajectory file of robot k: the given path for one robot, else PATH-STEM.NAME.tum.
+std::string TrajectoryPath(const std::string& path, const std::string& name, size_t robots) {
+  if (robots == 1) return path;
+  const std::filesystem::path p(path);
+  return (p.parent_path() / (p.stem().string() + "." + name + ".tum")).string();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "tsdslam-offline: TSD SLAM over recorded CARMEN logs (FLASER, ROBOTLASER1 lines).\n"
+      "One robot per --log; several logs map into one shared map, each robot starting at the\n"
+      "first pose of its log. With one log the trajectory goes to --trajectory; with several,\n"
+      "robot NAME (its log's file name without extension) goes to OUT-STEM.NAME.tum."};
+  std::vector<std::string> logs;
+  std::string trajectory_path, map_prefix, config_path;
+  bool no_odom = false, dump_config = false, quiet = false;
+  app.add_option("--log", logs, "CARMEN log (repeat for several robots)");
+  app.add_option("--trajectory", trajectory_path, "output TUM trajectory: one pose per scan at its ipc_timestamp");
+  app.add_option("--map", map_prefix, "write PREFIX.pgm + PREFIX.yaml (map_server) and PREFIX.png (trajectories drawn)");
+  app.add_option("--config", config_path, "YAML settings (see deploy/tsdslam.yaml); missing keys keep defaults");
+  app.add_flag("--no-odom", no_odom, "ignore the odometry in the logs (correlative search instead)");
+  app.add_flag("--dump-config", dump_config, "print the effective settings as YAML and exit");
+  app.add_flag("--quiet", quiet, "no progress lines");
+  CLI11_PARSE(app, argc, argv);
+
+  slam::SlamConfig config;
+  try {
+    if (!config_path.empty()) config = common::LoadConfigFile(config_path);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+  if (no_odom) config.localizer.use_odometry = false;
+  if (dump_config) {
+    std::fputs(common::ConfigToYaml(config).c_str(), stdout);
+    return 0;
+  }
+  if (logs.empty() || trajectory_path.empty()) {
+    std::fprintf(stderr, "error: --log and --trajectory are required (see --help)\n");
+    return 2;
+  }
+
+  // Load every log.
+  slam::SequentialSlam slam_system(config);
+  const slam::TsdGrid& grid = slam_system.grid();
+  std::vector<Robot> robots;
+  for (const std::string& path : logs) {
+    common::CarmenLog log;
+    try {
+      log = common::ReadCarmenLog(path);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
+    }
+    for (const auto& e : log.errors) {
+      std::fprintf(stderr, "%s:%d: rejected: %s\n", path.c_str(), e.line_number, e.reason.c_str());
+    }
+    if (log.scans.empty()) {
+      std::fprintf(stderr, "error: %s holds no laser scans\n", path.c_str());
+      return 2;
+    }
+    const slam::Pose2 start = log.scans.front().T_odom_sensor.value_or(slam::Pose2{});
+    std::string name = std::filesystem::path(path).stem().string();
+    for (const Robot& r : robots) {
+      if (r.name == name) name += "_" + std::to_string(robots.size());
+    }
+    robots.push_back(Robot{name, std::move(log.scans), slam_system.addRobot(start), 0, {}, 0});
+  }
+
+  size_t total = 0, done = 0;
+  for (const Robot& r : robots) total += r.scans.size();
+  const auto t0 = Clock::now();
+  auto last_progress = t0;
+  const bool tty = isatty(STDERR_FILENO) != 0;
+
+  while (done < total) {
+    // Next scan in time over all robots.
+    Robot* robot = nullptr;
+    for (Robot& r : robots) {
+      if (r.next < r.scans.size() && (robot == nullptr || r.scans[r.next].stamp_s < robot->scans[robot->next].stamp_s)) {
+        robot = &r;
+      }
+    }
+    const slam::LaserScan& scan = robot->scans[robot->next++];
+    ++done;
+    const slam::LocalizeResult result = slam_system.process(robot->index, scan).localize;
+    if (!result.seeded && !result.registration.accepted) {
+      ++robot->failed;
+      if (!quiet) {
+        std::fprintf(stderr, "%s%s scan %zu at %.3f s: registration failed (%s), kept the prediction\n",
+                     tty ? "\r" : "", robot->name.c_str(), robot->next - 1, scan.stamp_s,
+                     result.registration.failure.c_str());
+      }
+    }
+    robot->trajectory.push_back({scan.stamp_s, result.T_map_sensor});
+
+    const auto now = Clock::now();
+    if (!quiet && (now - last_progress > std::chrono::seconds(tty ? 1 : 5) || done == total)) {
+      last_progress = now;
+      const double secs = std::chrono::duration<double>(now - t0).count();
+      std::fprintf(stderr, "%s%zu/%zu scans (%.0f %%), %.0f scans/s, map %.1f MiB%s", tty ? "\r" : "",
+                   done, total, 100.0 * done / total, done / std::max(secs, 1e-9),
+                   grid.memoryBytes() / 1048576.0, tty && done != total ? "" : "\n");
+    }
+  }
+  const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  try {
+    for (const Robot& r : robots) {
+      common::WriteTum(TrajectoryPath(trajectory_path, r.name, robots.size()), r.trajectory);
+    }
+    if (!map_prefix.empty()) {
+      const slam::OccupancyGrid occupancy = slam::ExportOccupancy(grid, config.occupancy);
+      common::WriteMapServer(map_prefix, occupancy);
+      std::vector<common::ColoredTrajectory> drawn;
+      for (size_t k = 0; k < robots.size(); ++k) {
+        std::vector<slam::Pose2> poses;
+        for (const auto& p : robots[k].trajectory) poses.push_back(p.pose);
+        drawn.push_back({robots[k].name, std::move(poses), common::TrajectoryColor(static_cast<int>(k))});
+      }
+      common::WriteMapPng(map_prefix + ".png", occupancy, drawn);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  int failed = 0;
+  for (const Robot& r : robots) failed += r.failed;
+  std::printf("scans: %zu in %.2f s, %.1f scans/s\n", total, secs, total / std::max(secs, 1e-9));
+  std::printf("registrations failed: %d\n", failed);
+  std::printf("peak memory: %.1f MiB (map %.1f MiB in %zu partitions)\n", PeakMemoryMiB(),
+              grid.memoryBytes() / 1048576.0, grid.partitionCount());
+  return 0;
+}

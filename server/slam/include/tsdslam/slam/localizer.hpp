@@ -1,0 +1,80 @@
+#pragma once
+// Per-robot localization (the paper's ThreadLocalize step, Algorithm 1 lines 2-4): predict the
+// pose from odometry, raycast a virtual scan from the map there, register the real scan against
+// it, and decide whether the scan should be integrated. Reads the map only.
+
+#include <optional>
+#include <string>
+
+#include "tsdslam/slam/correlative.hpp"
+#include "tsdslam/slam/pose2.hpp"
+#include "tsdslam/slam/raycaster.hpp"
+#include "tsdslam/slam/registration.hpp"
+#include "tsdslam/slam/scan.hpp"
+#include "tsdslam/slam/tsd_grid.hpp"
+
+namespace tsdslam::slam {
+
+struct LocalizerConfig {
+  RaycastConfig raycast;
+  RegistrationConfig registration;
+  /// Pre-alignment before ICP; its window when the scan brings odometry.
+  CorrelativeConfig correlative;
+  bool use_correlative = true;
+  /// Its window without odometry (the motion since the last scan is then unknown).
+  double no_odometry_window_translation_m = 0.8;
+  double no_odometry_window_rotation_rad = 0.45;
+  /// Uncertainty of the prediction without odometry (both stages' priors).
+  double no_odometry_sigma_translation_m = 0.5;
+  double no_odometry_sigma_rotation_rad = 0.3;
+  /// Scan end points beyond this are not matched (seed code: 30 m).
+  double match_max_range_m = 30.0;
+  /// The virtual scan covers the sensor's field of view widened by this on each side (capped at
+  /// a full circle), so that a turn between scans still finds model points.
+  double model_fov_margin_rad = 0.35;
+  /// The virtual scan's beams are at most this far apart.
+  double model_max_increment_rad = 0.00873;  // 0.5 deg
+  /// Use the odometry in the scans for the prediction when present.
+  bool use_odometry = true;
+  /// Integrate only after this much motion since the last integrated scan (seed code: 0.05 m,
+  /// sin(dphi) 0.03).
+  double integrate_min_translation_m = 0.05;
+  double integrate_min_rotation_rad = 0.03;
+
+  std::string validate() const;
+};
+
+enum class TrackState { kTracking, kLost, kSlamOff };
+
+struct LocalizeResult {
+  Pose2 T_map_sensor;          // the best estimate, never NaN
+  Pose2 T_map_sensor_guess;    // the prediction registration started from
+  Registration registration;   // registration.accepted false when judged failed
+  CorrelativeResult prealignment;
+  bool seeded = false;         // the map was empty: this scan seeds it at the start pose
+  bool integrate = false;      // the caller should integrate this scan at T_map_sensor
+};
+
+class Localizer {
+ public:
+  Localizer(const LocalizerConfig& config, const Pose2& T_map_sensor_start);
+
+  /// Localizes one scan against the grid (read only). Scans must come in time order.
+  LocalizeResult localize(const TsdGrid& grid, const LaserScan& scan);
+
+  /// Overrides the pose (re-localization from a given pose); the next scan predicts from it.
+  void setPose(const Pose2& T_map_sensor);
+  const Pose2& pose() const { return T_map_sensor_; }
+  /// Records that the caller integrated the last scan at T_map_sensor (for motion gating).
+  void markIntegrated(const Pose2& T_map_sensor) { last_integrated_ = T_map_sensor; }
+
+ private:
+  ScanGeometry modelGeometry(const ScanGeometry& sensor) const;
+
+  LocalizerConfig config_;
+  Pose2 T_map_sensor_;
+  std::optional<Pose2> last_odom_;
+  std::optional<Pose2> last_integrated_;
+};
+
+}  // namespace tsdslam::slam

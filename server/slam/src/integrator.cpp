@@ -1,0 +1,259 @@
+#include "tsdslam/slam/integrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "tsdslam/slam/fast_math.hpp"
+
+namespace tsdslam::slam {
+
+std::string IntegrationConfig::validate() const {
+  std::ostringstream why;
+  if (!(max_range_m > 0.0 && max_range_m < 1000.0)) {
+    why << "max_range_m " << max_range_m << " outside (0, 1000)";
+  } else if (!(no_return_clear_m >= 0.0 && no_return_clear_m <= max_range_m)) {
+    why << "no_return_clear_m " << no_return_clear_m << " outside [0, max_range_m]";
+  }
+  return why.str();
+}
+
+namespace {
+
+constexpr float kTwoPi = 6.28318530718f;
+// Cap on the sub-rays per beam gap; beyond it the gap is wider than 16 cells, which only happens
+// at ranges where integration stops anyway.
+constexpr int kMaxSubRays = 16;
+
+class PassIntegrator {
+ public:
+  PassIntegrator(TsdGrid& grid, const LaserScan& scan, const Pose2& T_map_sensor,
+                 const IntegrationConfig& config, const std::vector<uint8_t>* excluded)
+      : grid_(grid),
+        scan_(scan),
+        excluded_(excluded),
+        origin_(T_map_sensor.translation()),
+        heading0_(static_cast<float>(T_map_sensor.theta + scan.geometry.angle_min_rad)),
+        inv_increment_(static_cast<float>(1.0 / scan.geometry.angle_increment_rad)),
+        beam_count_(scan.geometry.beam_count),
+        full_circle_(scan.geometry.isFullCircle()),
+        truncation_(static_cast<float>(grid.config().truncation_m)),
+        thin_wall_(static_cast<float>(grid.config().thin_wall_depth_m)),
+        max_weight_(grid.config().max_weight),
+        max_range_(static_cast<float>(config.max_range_m)),
+        no_return_clear_(static_cast<float>(config.no_return_clear_m)),
+        pass_(grid.beginPass()) {}
+
+  // Walks the cells of the ray from the sensor, direction angle_map, up to length_m, and
+  // updates each cell once per pass with its own projective distance (Eq. 1-4).
+  void walkRay(double angle_map, double length_m) {
+    const double cell = grid_.cellSize();
+    const double dx = std::cos(angle_map), dy = std::sin(angle_map);
+    const double gx = origin_.x() / cell, gy = origin_.y() / cell;
+    int ix = static_cast<int>(std::floor(gx)), iy = static_cast<int>(std::floor(gy));
+    const int step_x = dx > 0 ? 1 : -1, step_y = dy > 0 ? 1 : -1;
+    const double inf = std::numeric_limits<double>::infinity();
+    const double t_delta_x = dx != 0 ? std::abs(1.0 / dx) : inf;
+    const double t_delta_y = dy != 0 ? std::abs(1.0 / dy) : inf;
+    double t_max_x = dx != 0 ? ((ix + (step_x > 0 ? 1 : 0)) - gx) / dx : inf;
+    double t_max_y = dy != 0 ? ((iy + (step_y > 0 ? 1 : 0)) - gy) / dy : inf;
+    const double length_cells = length_m / cell;
+    while (true) {
+      updateCell(ix, iy);
+      if (t_max_x < t_max_y) {
+        if (t_max_x > length_cells) break;
+        t_max_x += t_delta_x;
+        ix += step_x;
+      } else {
+        if (t_max_y > length_cells) break;
+        t_max_y += t_delta_y;
+        iy += step_y;
+      }
+    }
+  }
+
+  int cellsUpdated() const { return cells_updated_; }
+  int partitionsAllocated() const { return partitions_allocated_; }
+
+ private:
+  // What one beam says about the cells along it.
+  struct Beam {
+    enum Kind { kNothing, kSurface, kFree } kind = kNothing;
+    float range = 0.0f;  // surface range, or length of the proven free space
+  };
+
+  Beam classify(int i) const {
+    Beam b;
+    if (i < 0 || i >= beam_count_ || (excluded_ != nullptr && (*excluded_)[i] != 0)) return b;
+    const float r = scan_.ranges_m[i];
+    if (scan_.isReturn(i)) {
+      if (r <= max_range_) {
+        b.kind = Beam::kSurface;
+        b.range = r;
+      } else {
+        b.kind = Beam::kFree;  // a return too far to trust still proves the space before it
+        b.range = max_range_;
+      }
+    } else if (r >= scan_.geometry.range_min_m && no_return_clear_ > 0.0f) {
+      b.kind = Beam::kFree;  // no echo (includes +inf)
+      b.range = no_return_clear_;
+    }
+    return b;
+  }
+
+  // Back projection of a cell centre into the scan (Eq. 2-4): the cell lies between beams i0 and
+  // i0 + 1. Between two returns of one surface the range is interpolated, so the distance field
+  // (and its gradient, the normal) follows the surface instead of forming per-beam sectors.
+  // Between a return and anything else (a depth edge, a no-return, an excluded beam) the nearer
+  // return rules: a ray grazing a wall never carves free space into it.
+  void updateCell(int ix, int iy) {
+    const int shift = grid_.shift();
+    const int px = ix >> shift, py = iy >> shift;
+    const TsdGrid::Partition* existing = grid_.partition(px, py);
+    const int local = grid_.localIndex(ix, iy);
+    if (existing != nullptr && existing->stamp[local] == pass_) return;
+
+    const Eigen::Vector2d c = grid_.cellCenter(ix, iy) - origin_;
+    const float dist = static_cast<float>(c.norm());
+    float rel = FastAtan2(static_cast<float>(c.y()), static_cast<float>(c.x())) - heading0_;
+    rel -= kTwoPi * std::floor(rel / kTwoPi);  // [0, 2 pi)
+    float u = rel * inv_increment_;
+    if (!full_circle_ && u > static_cast<float>(beam_count_ - 1) + 0.5f) {
+      // Past the last beam, or just below the first one (negative angle, wrapped).
+      const float below = (kTwoPi - rel) * inv_increment_;
+      if (below > 0.5f) return;
+      u = -below;
+    }
+    int i0 = static_cast<int>(std::floor(u));
+    const float f = u - static_cast<float>(i0);
+    int i1 = i0 + 1;
+    if (full_circle_) {
+      i0 %= beam_count_;
+      i1 %= beam_count_;
+    }
+    const Beam b0 = classify(i0), b1 = classify(i1);
+    const bool out0 = !full_circle_ && i0 < 0, out1 = !full_circle_ && i1 >= beam_count_;
+
+    float surface = -1.0f;  // range of the surface that decides this cell, < 0 for none
+    float free_to = -1.0f;  // else: the cell is free up to this distance
+    if (b0.kind == Beam::kSurface && b1.kind == Beam::kSurface) {
+      const float r0 = b0.range, r1 = b1.range;
+      // Beyond this jump the two beams hit different surfaces; the bound admits walls seen down
+      // to about 18 degrees of grazing.
+      const float jump = std::max(2.0f * truncation_, 3.0f * std::min(r0, r1) / inv_increment_);
+      surface = std::abs(r0 - r1) <= jump ? r0 + f * (r1 - r0) : std::min(r0, r1);
+    } else if (b0.kind == Beam::kSurface || b1.kind == Beam::kSurface) {
+      const bool s0 = b0.kind == Beam::kSurface;
+      // Next to the edge of the field of view only the beam's own half-sector belongs to it.
+      if ((s0 && out1 && f > 0.5f) || (!s0 && out0 && f < 0.5f)) return;
+      surface = s0 ? b0.range : b1.range;
+    } else if (b0.kind == Beam::kFree && b1.kind == Beam::kFree) {
+      free_to = std::min(b0.range, b1.range);
+    } else if ((b0.kind == Beam::kFree && out1 && f <= 0.5f) ||
+               (b1.kind == Beam::kFree && out0 && f >= 0.5f)) {
+      free_to = b0.kind == Beam::kFree ? b0.range : b1.range;
+    }
+
+    float sdf;
+    if (surface >= 0.0f) {
+      sdf = surface - dist;
+      if (sdf < -truncation_) return;  // occluded: tells nothing
+      if (sdf > truncation_) sdf = truncation_;
+    } else if (free_to >= 0.0f && dist <= free_to) {
+      sdf = truncation_;
+    } else {
+      return;
+    }
+
+    TsdGrid::Partition* p = const_cast<TsdGrid::Partition*>(existing);
+    if (p == nullptr) {
+      p = &grid_.partitionForWrite(px, py);
+      ++partitions_allocated_;
+    }
+    p->stamp[local] = pass_;
+    float& tsd = p->tsd_m[local];
+    float& w = p->weight[local];
+    if (std::isnan(tsd)) {
+      tsd = sdf;
+      w = 1.0f;
+    } else if (sdf < -thin_wall_ && tsd > 0.0f) {
+      return;  // thin-wall guard: inference behind a surface never erases observed free space
+    } else if (sdf >= 0.0f && tsd < -thin_wall_) {
+      tsd = sdf;  // thin-wall guard: an observation in front replaces an inferred value
+      w = 1.0f;
+    } else {
+      tsd = (tsd * w + sdf) / (w + 1.0f);
+      w = std::min(w + 1.0f, max_weight_);
+    }
+    if (p->version != pass_) p->version = pass_;
+    ++cells_updated_;
+  }
+
+  TsdGrid& grid_;
+  const LaserScan& scan_;
+  const std::vector<uint8_t>* excluded_;
+  Eigen::Vector2d origin_;
+  float heading0_;
+  float inv_increment_;
+  int beam_count_;
+  bool full_circle_;
+  float truncation_;
+  float thin_wall_;
+  float max_weight_;
+  float max_range_;
+  float no_return_clear_;
+  uint32_t pass_;
+  int cells_updated_ = 0;
+  int partitions_allocated_ = 0;
+};
+
+}  // namespace
+
+IntegrationResult Integrate(TsdGrid& grid, const LaserScan& scan, const Pose2& T_map_sensor,
+                            const IntegrationConfig& config,
+                            const std::vector<uint8_t>* beam_excluded) {
+  IntegrationResult result;
+  const ScanGeometry& g = scan.geometry;
+  const int n = g.beam_count;
+  if (static_cast<int>(scan.ranges_m.size()) != n || n == 0) return result;
+  PassIntegrator pass(grid, scan, T_map_sensor, config, beam_excluded);
+  const double cell = grid.cellSize();
+  const double reach_behind = grid.config().truncation_m + cell;
+
+  // Length walked along beam i: through the surface band for a return, the clear range for a
+  // no-return, nothing for an invalid or excluded beam.
+  auto walk_length = [&](int i) -> double {
+    if (beam_excluded != nullptr && (*beam_excluded)[i] != 0) return 0.0;
+    const float r = scan.ranges_m[i];
+    if (scan.isReturn(i)) {
+      return r <= config.max_range_m ? r + reach_behind : config.max_range_m;
+    }
+    if (r >= g.range_min_m) return config.no_return_clear_m;  // includes +inf
+    return 0.0;
+  };
+
+  for (int i = 0; i < n; ++i) {
+    const double len_i = walk_length(i);
+    if (len_i <= 0.0) continue;
+    ++result.beams_used;
+    const double angle_i = T_map_sensor.theta + g.angleOf(i);
+    pass.walkRay(angle_i, len_i);
+    // Sub-rays towards the next beam so that no cell between two beams is skipped where the
+    // beams are farther apart than a cell (the projective update then assigns each such cell
+    // to its nearest beam).
+    const int next = (i + 1 < n) ? i + 1 : (g.isFullCircle() ? 0 : -1);
+    if (next < 0) continue;
+    const double len_next = walk_length(next);
+    if (len_next <= 0.0) continue;
+    const double len = std::min(len_i, len_next);
+    const int sub = std::min(kMaxSubRays, static_cast<int>(std::ceil(len * g.angle_increment_rad / cell)));
+    for (int j = 1; j < sub; ++j) {
+      pass.walkRay(angle_i + g.angle_increment_rad * j / sub, len);
+    }
+  }
+  result.cells_updated = pass.cellsUpdated();
+  result.partitions_allocated = pass.partitionsAllocated();
+  return result;
+}
+
+}  // namespace tsdslam::slam

@@ -1,0 +1,22 @@
+include(GoogleTest)
+
+# tsdslam_add_test(<name> SOURCES ... LIBS ... [LABELS ...]): one gtest binary, tests discovered.
+function(tsdslam_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    TSDSLAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    TSDSLAM_DATASETS_DIR="${PROJECT_SOURCE_DIR}/../shared/datasets"
+    TSDSLAM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  tsdslam_target_defaults(${name})
+  set(labels unit)
+  if(ARG_LABELS)
+    set(labels ${ARG_LABELS})
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# add_subdirectory(slam)
+add_subdirectory(common)
+add_subdirectory(accuracy)

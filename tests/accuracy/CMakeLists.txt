@@ -1,0 +1,1 @@
+tsdslam_add_test(test_accuracy SOURCES test_accuracy.cpp LIBS tsdslam::slam tsdslam::common LABELS accuracy)
