@@ -26,12 +26,13 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(server/slam)
 add_subdirectory(common)
+add_subdirectory(client/sim)
 add_subdirectory(server/offline)
 add_subdirectory(server/eval)
 
 if(TSDSLAM_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
-  # add_subdirectory(server/bench)
+  add_subdirectory(server/bench)
 endif()
 
 if(TSDSLAM_BUILD_TESTS)

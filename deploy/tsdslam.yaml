@@ -98,7 +98,7 @@ correlative:
 
 occupancy:
   # cells with less weight stay unknown in the exported grid
-  min_weight: 1
+  min_weight: 0
 
 footprint:
   # beams ending this close in front of another robot count as hitting it

@@ -17,6 +17,6 @@ function(tsdslam_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
-# add_subdirectory(slam)
+add_subdirectory(slam)
 add_subdirectory(common)
 add_subdirectory(accuracy)

@@ -38,7 +38,7 @@ TEST(Accuracy, IntelWithOdometry) {
   const LogRun run = RunLog("intel", true);
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
   EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
-  EXPECT_LT(run.errors.translation_mean_m, 0.20);
+  EXPECT_LT(run.errors.translation_mean_m, 0.10);
   EXPECT_LT(run.errors.rotation_mean_deg, 1.0);
 }
 

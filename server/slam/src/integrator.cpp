@@ -24,6 +24,9 @@ constexpr float kTwoPi = 6.28318530718f;
 // Cap on the sub-rays per beam gap; beyond it the gap is wider than 16 cells, which only happens
 // at ranges where integration stops anyway.
 constexpr int kMaxSubRays = 16;
+// Incidence (|cos| of the angle between ray and surface normal) below which two neighbouring
+// returns count as different surfaces, and the floor of the incidence factor and weight.
+constexpr float kMinIncidence = 0.25f;
 
 class PassIntegrator {
  public:
@@ -42,7 +45,26 @@ class PassIntegrator {
         max_weight_(grid.config().max_weight),
         max_range_(static_cast<float>(config.max_range_m)),
         no_return_clear_(static_cast<float>(config.no_return_clear_m)),
-        pass_(grid.beginPass()) {}
+        pass_(grid.beginPass()) {
+    // For each pair of neighbouring beams: the incidence of the surface segment between their
+    // end points when both see the same surface, else -1 (a depth edge).
+    pair_cos_.assign(static_cast<size_t>(beam_count_), -1.0f);
+    const float half = 0.5f / inv_increment_;
+    for (int i = 0; i < beam_count_; ++i) {
+      const int j = (i + 1 < beam_count_) ? i + 1 : (full_circle_ ? 0 : -1);
+      if (j < 0) break;
+      const Beam a = classify(i), b = classify(j);
+      if (a.kind != Beam::kSurface || b.kind != Beam::kSurface) continue;
+      // In the frame of the bisector: t = ((r1 - r0) cos h, (r1 + r0) sin h), |cos| = |t_y| / |t|.
+      const float tx = (b.range - a.range) * std::cos(half), ty = (b.range + a.range) * std::sin(half);
+      const float c = ty / std::sqrt(tx * tx + ty * ty);
+      // Below this the two returns are taken to lie on different surfaces (about 14 degrees of
+      // grazing); within a band of two truncations they are one surface whatever the angle.
+      if (c >= kMinIncidence || std::abs(b.range - a.range) <= 2.0f * truncation_) {
+        pair_cos_[i] = std::max(c, kMinIncidence);
+      }
+    }
+  }
 
   // Walks the cells of the ray from the sensor, direction angle_map, up to length_m, and
   // updates each cell once per pass with its own projective distance (Eq. 1-4).
@@ -136,12 +158,16 @@ class PassIntegrator {
 
     float surface = -1.0f;  // range of the surface that decides this cell, < 0 for none
     float free_to = -1.0f;  // else: the cell is free up to this distance
+    float incidence = 1.0f;  // |cos| of the angle between the ray and the surface normal
     if (b0.kind == Beam::kSurface && b1.kind == Beam::kSurface) {
       const float r0 = b0.range, r1 = b1.range;
-      // Beyond this jump the two beams hit different surfaces; the bound admits walls seen down
-      // to about 18 degrees of grazing.
-      const float jump = std::max(2.0f * truncation_, 3.0f * std::min(r0, r1) / inv_increment_);
-      surface = std::abs(r0 - r1) <= jump ? r0 + f * (r1 - r0) : std::min(r0, r1);
+      const float pair = pair_cos_[i0];
+      if (pair > 0.0f) {
+        surface = r0 + f * (r1 - r0);
+        incidence = pair;
+      } else {
+        surface = std::min(r0, r1);
+      }
     } else if (b0.kind == Beam::kSurface || b1.kind == Beam::kSurface) {
       const bool s0 = b0.kind == Beam::kSurface;
       // Next to the edge of the field of view only the beam's own half-sector belongs to it.
@@ -156,7 +182,10 @@ class PassIntegrator {
 
     float sdf;
     if (surface >= 0.0f) {
-      sdf = surface - dist;
+      // Distance along the ray times the incidence: the distance to the surface across it, so
+      // a wall seen at a grazing angle still gets a band truncation_m thick (a projective band
+      // would shrink to a sliver thinner than a cell).
+      sdf = (surface - dist) * incidence;
       if (sdf < -truncation_) return;  // occluded: tells nothing
       if (sdf > truncation_) sdf = truncation_;
     } else if (free_to >= 0.0f && dist <= free_to) {
@@ -173,17 +202,19 @@ class PassIntegrator {
     p->stamp[local] = pass_;
     float& tsd = p->tsd_m[local];
     float& w = p->weight[local];
+    // Grazing observations are less certain: they weigh as their incidence.
+    const float w_obs = incidence;
     if (std::isnan(tsd)) {
       tsd = sdf;
-      w = 1.0f;
+      w = w_obs;
     } else if (sdf < -thin_wall_ && tsd > 0.0f) {
       return;  // thin-wall guard: inference behind a surface never erases observed free space
     } else if (sdf >= 0.0f && tsd < -thin_wall_) {
       tsd = sdf;  // thin-wall guard: an observation in front replaces an inferred value
-      w = 1.0f;
+      w = w_obs;
     } else {
-      tsd = (tsd * w + sdf) / (w + 1.0f);
-      w = std::min(w + 1.0f, max_weight_);
+      tsd = (tsd * w + sdf * w_obs) / (w + w_obs);
+      w = std::min(w + w_obs, max_weight_);
     }
     if (p->version != pass_) p->version = pass_;
     ++cells_updated_;
@@ -203,6 +234,7 @@ class PassIntegrator {
   float max_range_;
   float no_return_clear_;
   uint32_t pass_;
+  std::vector<float> pair_cos_;
   int cells_updated_ = 0;
   int partitions_allocated_ = 0;
 };

@@ -12,8 +12,9 @@
 namespace tsdslam::slam {
 
 struct OccupancyConfig {
-  /// Cells with less accumulated weight stay unknown (1: any observation counts).
-  float min_weight = 1.0f;
+  /// Cells with less accumulated weight stay unknown (0: any observation counts; one head-on
+  /// observation weighs 1, a grazing one down to 0.25).
+  float min_weight = 0.0f;
 };
 
 /// Exports the whole allocated area. Reads the grid only.

@@ -1,0 +1,11 @@
+tsdslam_add_test(test_slam
+  SOURCES
+    test_sim_world.cpp
+    test_tsd_grid.cpp
+    test_raycaster.cpp
+    test_integrator.cpp
+    test_thin_wall.cpp
+    test_occupancy.cpp
+    test_registration.cpp
+    test_localizer.cpp
+  LIBS tsdslam::slam tsdslam::sim tsdslam::common)

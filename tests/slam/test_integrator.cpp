@@ -1,0 +1,247 @@
+#include "tsdslam/slam/integrator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <tuple>
+#include <vector>
+
+#include "slam_test_util.hpp"
+
+namespace tsdslam::slam {
+namespace {
+
+using test::kDeg;
+
+// A long wall at x = kWallX (off the cell boundaries) and nothing behind it.
+constexpr double kWallX = 2.013;
+
+sim::World WallWorld() {
+  sim::World world;
+  sim::AddWall(world, {kWallX, -20.0}, {kWallX, 20.0});
+  return world;
+}
+
+/// x of the first positive-to-negative change along cell row iy between x_from and x_to, from the
+/// raw cell values (linear between cell centres); NaN when there is none.
+double RowZeroCrossing(const TsdGrid& grid, int iy, double x_from, double x_to) {
+  const int ix0 = grid.cellOf({x_from, 0.0}).x, ix1 = grid.cellOf({x_to, 0.0}).x;
+  for (int ix = ix0; ix < ix1; ++ix) {
+    const float a = grid.tsd(ix, iy), b = grid.tsd(ix + 1, iy);
+    if (std::isnan(a) || std::isnan(b) || !(a > 0.0f && b <= 0.0f)) continue;
+    return grid.cellCenter(ix, iy).x() + grid.cellSize() * a / (a - b);
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+TEST(Integrate, WallAppearsAtItsDistanceWithinHalfACell) {
+  TsdGrid grid;
+  const Pose2 pose{0.05, -0.1, 0.25};
+  const IntegrationResult r =
+      Integrate(grid, test::ExactScan(WallWorld(), pose, sim::Hokuyo1081()), pose, {});
+  EXPECT_GT(r.beams_used, 0);
+  EXPECT_GT(r.cells_updated, 0);
+  const double trunc = grid.config().truncation_m;
+  // Every row the scan crosses has its zero crossing at the wall.
+  int rows = 0;
+  for (int k = -15; k <= 15; ++k) {
+    const double y = 0.1 * k;
+    const int iy = grid.cellOf({0.0, y}).y;
+    const double x = RowZeroCrossing(grid, iy, 0.5, 3.0);
+    ASSERT_FALSE(std::isnan(x)) << "row y = " << y;
+    EXPECT_NEAR(x, kWallX, 0.5 * grid.cellSize()) << "row y = " << y;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 31);
+  // Far in front of the wall the distance is truncated at +truncation.
+  EXPECT_FLOAT_EQ(grid.tsd(grid.cellOf({1.0, 0.0}).x, grid.cellOf({1.0, 0.0}).y),
+                  static_cast<float>(trunc));
+  // Along the central beam the field is the distance to the wall in the band.
+  const CellIndex c = grid.cellOf({kWallX - 0.04, pose.y});
+  EXPECT_NEAR(grid.tsd(c.x, c.y), kWallX - grid.cellCenter(c.x, c.y).x(), 0.01);
+}
+
+TEST(Integrate, CellsBeyondTheTruncationBehindTheWallStayUnknown) {
+  TsdGrid grid;
+  const Pose2 pose{0.05, -0.1, 0.25};
+  Integrate(grid, test::ExactScan(WallWorld(), pose, sim::Hokuyo1081()), pose, {});
+  const double trunc = grid.config().truncation_m;
+  int unknown_checked = 0;
+  for (double y = -1.5; y <= 1.5; y += grid.cellSize()) {
+    const int iy = grid.cellOf({0.0, y}).y;
+    int negative = 0;
+    for (int ix = grid.cellOf({kWallX, 0.0}).x; ix <= grid.cellOf({5.0, 0.0}).x; ++ix) {
+      const double x = grid.cellCenter(ix, iy).x();
+      const float v = grid.tsd(ix, iy);
+      if (x > kWallX + trunc + 1e-6) {
+        ASSERT_TRUE(std::isnan(v)) << "cell at x = " << x << ", y = " << y << " holds " << v;
+        ++unknown_checked;
+      } else if (x > kWallX && v < 0.0f) {
+        ++negative;
+      }
+    }
+    // The band behind the surface is there (at least two cells at these incidence angles).
+    EXPECT_GE(negative, 2) << "row y = " << y;
+  }
+  EXPECT_GT(unknown_checked, 10000);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 360-degree scans: every direction around the sensor is integrated, whatever the start angle.
+
+class FullCircleScan : public ::testing::TestWithParam<std::tuple<double, double>> {};
+
+TEST_P(FullCircleScan, IntegratesAllAroundTheSensor) {
+  const auto [angle_min_rad, heading_rad] = GetParam();
+  const sim::World world = sim::MakeBox(4.0, 4.0);
+  const Pose2 pose{2.01, 1.98, heading_rad};
+  TsdGrid grid;
+  Integrate(grid,
+            test::ExactScan(world, pose, test::ExactLidar(test::FullCircle(1440, angle_min_rad))),
+            pose, {});
+
+  // The zero crossing lies on the wall in every direction, behind the sensor as well as ahead.
+  for (int k = 0; k < 36; ++k) {
+    const double a = k * 10.0 * kDeg;
+    const Eigen::Vector2d dir(std::cos(a), std::sin(a));
+    const double s = test::ZeroCrossingAlong(grid, pose.translation(), dir, 3.5);
+    ASSERT_FALSE(std::isnan(s)) << "direction " << k * 10 << " deg";
+    const Eigen::Vector2d p = pose.translation() + s * dir;
+    const double to_wall = std::min({p.x(), 4.0 - p.x(), p.y(), 4.0 - p.y()});
+    EXPECT_LT(std::abs(to_wall), 0.5 * grid.cellSize()) << "direction " << k * 10 << " deg";
+  }
+  // Free space is known in all the room's interior (10 cm off the walls), split by the side of
+  // the sensor it lies on.
+  int ahead = 0, ahead_known = 0, behind = 0, behind_known = 0;
+  const Eigen::Vector2d heading(std::cos(heading_rad), std::sin(heading_rad));
+  for (int iy = grid.cellOf({0.1, 0.1}).y; iy <= grid.cellOf({3.9, 3.9}).y; ++iy) {
+    for (int ix = grid.cellOf({0.1, 0.1}).x; ix <= grid.cellOf({3.9, 3.9}).x; ++ix) {
+      const bool known = grid.tsd(ix, iy) > 0.0f;
+      if ((grid.cellCenter(ix, iy) - pose.translation()).dot(heading) >= 0.0) {
+        ++ahead;
+        ahead_known += known ? 1 : 0;
+      } else {
+        ++behind;
+        behind_known += known ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_GE(static_cast<double>(ahead_known) / ahead, 0.99);
+  EXPECT_GE(static_cast<double>(behind_known) / behind, 0.99);
+}
+
+INSTANTIATE_TEST_SUITE_P(StartAngles, FullCircleScan,
+                         ::testing::Combine(::testing::Values(0.0, -M_PI),
+                                            ::testing::Values(0.0, 2.0, -2.9)));
+
+// ---------------------------------------------------------------------------------------------
+// No-return beams.
+
+class NoReturnClearing : public ::testing::TestWithParam<double> {};
+
+TEST_P(NoReturnClearing, ClearsFreeSpaceUpToTheConfiguredRangeOnly) {
+  const double clear_m = GetParam();
+  IntegrationConfig config;
+  config.no_return_clear_m = clear_m;
+  // Nothing in the world: every beam reads +inf.
+  const Pose2 pose{0.3, -0.2, 0.4};
+  const LaserScan scan = test::ExactScan(sim::World{}, pose, sim::Hokuyo1081());
+  TsdGrid grid;
+  const IntegrationResult r = Integrate(grid, scan, pose, config);
+  EXPECT_EQ(r.beams_used, 1081);
+  const float trunc = static_cast<float>(grid.config().truncation_m);
+
+  double max_known_m = 0.0;
+  int inside = 0, inside_known = 0;
+  grid.forEachPartition([&](int px, int py, const TsdGrid::Partition& part) {
+    for (int ly = 0; ly < grid.partitionCells(); ++ly) {
+      for (int lx = 0; lx < grid.partitionCells(); ++lx) {
+        const int ix = px * grid.partitionCells() + lx, iy = py * grid.partitionCells() + ly;
+        const float v = part.tsd_m[static_cast<size_t>(grid.localIndex(ix, iy))];
+        const Eigen::Vector2d d = grid.cellCenter(ix, iy) - pose.translation();
+        const double rel = WrapAngle(std::atan2(d.y(), d.x()) - pose.theta);
+        if (!std::isnan(v)) {
+          max_known_m = std::max(max_known_m, d.norm());
+          EXPECT_EQ(v, trunc);  // free, never a surface
+        }
+        if (d.norm() > 0.1 && d.norm() < clear_m - 0.05 && std::abs(rel) < 134.0 * kDeg) {
+          ++inside;
+          inside_known += std::isnan(v) ? 0 : 1;
+        }
+      }
+    }
+  });
+  EXPECT_LE(max_known_m, clear_m + 1e-6);
+  EXPECT_GT(max_known_m, clear_m - grid.cellSize());
+  ASSERT_GT(inside, 0);
+  EXPECT_GE(static_cast<double>(inside_known) / inside, 0.99);
+}
+
+INSTANTIATE_TEST_SUITE_P(Ranges, NoReturnClearing, ::testing::Values(1.5, 3.0));
+
+TEST(Integrate, NoReturnClearingDisabledLeavesNoTrace) {
+  IntegrationConfig config;
+  config.no_return_clear_m = 0.0;
+  const Pose2 pose{0.3, -0.2, 0.4};
+  TsdGrid grid;
+  const IntegrationResult r =
+      Integrate(grid, test::ExactScan(sim::World{}, pose, sim::Hokuyo1081()), pose, config);
+  EXPECT_EQ(r.cells_updated, 0);
+  EXPECT_TRUE(grid.empty());
+}
+
+TEST(Integrate, NoReturnDoesNotEraseAWallBeyondTheClearingRange) {
+  // A wall 4 m ahead is mapped; then the sensor sees nothing (a black wall gives no echo).
+  sim::World world;
+  sim::AddWall(world, {4.0, -10.0}, {4.0, 10.0});
+  const Pose2 pose{0.0, 0.0, 0.0};
+  TsdGrid grid;
+  Integrate(grid, test::ExactScan(world, pose, sim::Hokuyo1081()), pose, {});
+  const int iy = grid.cellOf({0.0, 0.013}).y;
+  ASSERT_NEAR(RowZeroCrossing(grid, iy, 3.0, 5.0), 4.0, 0.5 * grid.cellSize());
+  for (int k = 0; k < 5; ++k) {
+    Integrate(grid, test::ExactScan(sim::World{}, pose, sim::Hokuyo1081()), pose, {});
+  }
+  EXPECT_NEAR(RowZeroCrossing(grid, iy, 3.0, 5.0), 4.0, 0.5 * grid.cellSize());
+}
+
+// ---------------------------------------------------------------------------------------------
+
+TEST(Integrate, ExcludedBeamsLeaveNoTrace) {
+  const Pose2 pose{0.05, -0.1, 0.25};
+  const LaserScan scan = test::ExactScan(WallWorld(), pose, sim::Hokuyo1081());
+  // Beams within 10 deg of the sensor's x axis (indices 500..580) end on "another robot".
+  std::vector<uint8_t> excluded(1081, 0);
+  for (int i = 500; i <= 580; ++i) excluded[static_cast<size_t>(i)] = 1;
+
+  // Known cells in the sector well inside the excluded beams (|angle| < 9 deg).
+  auto known_in_sector = [&](const TsdGrid& grid) {
+    int known = 0;
+    grid.forEachPartition([&](int px, int py, const TsdGrid::Partition& part) {
+      for (int ly = 0; ly < grid.partitionCells(); ++ly) {
+        for (int lx = 0; lx < grid.partitionCells(); ++lx) {
+          const int ix = px * grid.partitionCells() + lx, iy = py * grid.partitionCells() + ly;
+          const Eigen::Vector2d d = grid.cellCenter(ix, iy) - pose.translation();
+          const double rel = WrapAngle(std::atan2(d.y(), d.x()) - pose.theta);
+          if (d.norm() > 0.05 && std::abs(rel) < 9.0 * kDeg &&
+              !std::isnan(part.tsd_m[static_cast<size_t>(grid.localIndex(ix, iy))])) {
+            ++known;
+          }
+        }
+      }
+    });
+    return known;
+  };
+
+  TsdGrid all, masked;
+  const IntegrationResult r_all = Integrate(all, scan, pose, {});
+  const IntegrationResult r_masked = Integrate(masked, scan, pose, {}, &excluded);
+  EXPECT_EQ(r_all.beams_used - r_masked.beams_used, 81);
+  EXPECT_GT(known_in_sector(all), 1000);
+  EXPECT_EQ(known_in_sector(masked), 0);
+  EXPECT_LT(r_masked.cells_updated, r_all.cells_updated);
+}
+
+}  // namespace
+}  // namespace tsdslam::slam
