@@ -36,20 +36,24 @@ class LikelihoodField {
     width_ = static_cast<int>(std::ceil((hi.x() - lo.x()) * inv_res_)) + 1;
     height_ = static_cast<int>(std::ceil((hi.y() - lo.y()) * inv_res_)) + 1;
     values_.assign(static_cast<size_t>(width_) * height_, 0.0f);
-    const double sigma = resolution_m;
-    const int radius = 3;
-    const double inv_two_sigma2 = 1.0 / (2.0 * sigma * sigma);
+    // Kernel exp(-d^2 / 2 sigma^2), sigma = one cell, tabulated over whole-cell offsets: the
+    // field only has to bring ICP into its basin, so the point is snapped to its cell.
+    constexpr int kRadius = 3;
+    float kernel[2 * kRadius + 1][2 * kRadius + 1];
+    for (int dy = -kRadius; dy <= kRadius; ++dy) {
+      for (int dx = -kRadius; dx <= kRadius; ++dx) {
+        kernel[dy + kRadius][dx + kRadius] = static_cast<float>(std::exp(-0.5 * (dx * dx + dy * dy)));
+      }
+    }
     for (const auto& h : model.hits) {
       if (!h.hit) continue;
-      const double gx = (h.point_map.x() - origin_.x()) * inv_res_;
-      const double gy = (h.point_map.y() - origin_.y()) * inv_res_;
-      const int cx = static_cast<int>(gx), cy = static_cast<int>(gy);
-      for (int y = std::max(0, cy - radius); y <= std::min(height_ - 1, cy + radius); ++y) {
-        for (int x = std::max(0, cx - radius); x <= std::min(width_ - 1, cx + radius); ++x) {
-          const double ddx = (x + 0.5 - gx) * res_, ddy = (y + 0.5 - gy) * res_;
-          const float v = static_cast<float>(std::exp(-(ddx * ddx + ddy * ddy) * inv_two_sigma2));
-          float& cell = values_[static_cast<size_t>(y) * width_ + x];
-          cell = std::max(cell, v);
+      const int cx = static_cast<int>((h.point_map.x() - origin_.x()) * inv_res_);
+      const int cy = static_cast<int>((h.point_map.y() - origin_.y()) * inv_res_);
+      for (int y = std::max(0, cy - kRadius); y <= std::min(height_ - 1, cy + kRadius); ++y) {
+        float* row = &values_[static_cast<size_t>(y) * width_];
+        const float* k = kernel[y - cy + kRadius];
+        for (int x = std::max(0, cx - kRadius); x <= std::min(width_ - 1, cx + kRadius); ++x) {
+          row[x] = std::max(row[x], k[x - cx + kRadius]);
         }
       }
     }
