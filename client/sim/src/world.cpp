@@ -118,23 +118,22 @@ World MakeOfficeWorld() {
   return world;
 }
 
-LidarModel Hokuyo1081() {
+namespace {
+
+LidarModel MakeLidar(double angle_min_deg, double increment_deg, int beams, double range_max_m) {
   LidarModel lidar;
-  lidar.geometry.angle_min_rad = -135.0 * kDeg;
-  lidar.geometry.angle_increment_rad = 0.25 * kDeg;
-  lidar.geometry.beam_count = 1081;
-  lidar.geometry.range_max_m = 30.0;
+  lidar.geometry.angle_min_rad = angle_min_deg * kDeg;
+  lidar.geometry.angle_increment_rad = increment_deg * kDeg;
+  lidar.geometry.beam_count = beams;
+  lidar.geometry.range_max_m = range_max_m;
   return lidar;
 }
 
-LidarModel Sick180() {
-  LidarModel lidar;
-  lidar.geometry.angle_min_rad = -90.0 * kDeg;
-  lidar.geometry.angle_increment_rad = 1.0 * kDeg;
-  lidar.geometry.beam_count = 180;
-  lidar.geometry.range_max_m = 80.0;
-  return lidar;
-}
+}  // namespace
+
+LidarModel Hokuyo1081() { return MakeLidar(-135.0, 0.25, 1081, 30.0); }
+
+LidarModel Sick180() { return MakeLidar(-90.0, 1.0, 180, 80.0); }
 
 double CastWorldRay(const World& world, const Eigen::Vector2d& origin_m,
                     const Eigen::Vector2d& dir) {

@@ -23,7 +23,7 @@ namespace {
 class LikelihoodField {
  public:
   LikelihoodField(const VirtualScan& model, double resolution_m, double margin_m)
-      : res_(resolution_m), inv_res_(1.0 / resolution_m) {
+      : inv_res_(1.0 / resolution_m) {
     Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
     for (const auto& h : model.hits) {
       if (!h.hit) continue;
@@ -67,7 +67,7 @@ class LikelihoodField {
   }
 
  private:
-  double res_, inv_res_;
+  double inv_res_;
   Eigen::Vector2d origin_;
   int width_ = 0, height_ = 0;
   std::vector<float> values_;

@@ -48,12 +48,15 @@ class PassIntegrator {
         pass_(grid.beginPass()) {
     // For each pair of neighbouring beams: the incidence of the surface segment between their
     // end points when both see the same surface, else -1 (a depth edge).
+    beams_.resize(static_cast<size_t>(beam_count_));
+    for (int i = 0; i < beam_count_; ++i) beams_[i] = classify(i);
     pair_cos_.assign(static_cast<size_t>(beam_count_), -1.0f);
     const float half = 0.5f / inv_increment_;
     for (int i = 0; i < beam_count_; ++i) {
       const int j = (i + 1 < beam_count_) ? i + 1 : (full_circle_ ? 0 : -1);
       if (j < 0) break;
-      const Beam a = classify(i), b = classify(j);
+      const Beam& a = beams_[i];
+      const Beam& b = beams_[j];
       if (a.kind != Beam::kSurface || b.kind != Beam::kSurface) continue;
       // In the frame of the bisector: t = ((r1 - r0) cos h, (r1 + r0) sin h), |cos| = |t_y| / |t|.
       const float tx = (b.range - a.range) * std::cos(half), ty = (b.range + a.range) * std::sin(half);
@@ -97,13 +100,16 @@ class PassIntegrator {
   int cellsUpdated() const { return cells_updated_; }
   int partitionsAllocated() const { return partitions_allocated_; }
 
- private:
   // What one beam says about the cells along it.
   struct Beam {
     enum Kind { kNothing, kSurface, kFree } kind = kNothing;
     float range = 0.0f;  // surface range, or length of the proven free space
   };
 
+  /// Beam i as classified once per pass; kNothing outside [0, beam_count).
+  Beam beam(int i) const { return (i < 0 || i >= beam_count_) ? Beam{} : beams_[i]; }
+
+ private:
   Beam classify(int i) const {
     Beam b;
     if (i < 0 || i >= beam_count_ || (excluded_ != nullptr && (*excluded_)[i] != 0)) return b;
@@ -153,7 +159,7 @@ class PassIntegrator {
       i0 %= beam_count_;
       i1 %= beam_count_;
     }
-    const Beam b0 = classify(i0), b1 = classify(i1);
+    const Beam b0 = beam(i0), b1 = beam(i1);
     const bool out0 = !full_circle_ && i0 < 0, out1 = !full_circle_ && i1 >= beam_count_;
 
     float surface = -1.0f;  // range of the surface that decides this cell, < 0 for none
@@ -216,7 +222,7 @@ class PassIntegrator {
       tsd = (tsd * w + sdf * w_obs) / (w + w_obs);
       w = std::min(w + w_obs, max_weight_);
     }
-    if (p->version != pass_) p->version = pass_;
+    p->version = pass_;
     ++cells_updated_;
   }
 
@@ -234,6 +240,7 @@ class PassIntegrator {
   float max_range_;
   float no_return_clear_;
   uint32_t pass_;
+  std::vector<Beam> beams_;
   std::vector<float> pair_cos_;
   int cells_updated_ = 0;
   int partitions_allocated_ = 0;
@@ -252,16 +259,15 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& scan, const Pose2& T
   const double cell = grid.cellSize();
   const double reach_behind = grid.config().truncation_m + cell;
 
-  // Length walked along beam i: through the surface band for a return, the clear range for a
-  // no-return, nothing for an invalid or excluded beam.
+  // Length walked along beam i: through the surface band for a return, the proven free space
+  // otherwise, nothing for an invalid or excluded beam.
   auto walk_length = [&](int i) -> double {
-    if (beam_excluded != nullptr && (*beam_excluded)[i] != 0) return 0.0;
-    const float r = scan.ranges_m[i];
-    if (scan.isReturn(i)) {
-      return r <= config.max_range_m ? r + reach_behind : config.max_range_m;
+    const auto b = pass.beam(i);
+    switch (b.kind) {
+      case PassIntegrator::Beam::kSurface: return b.range + reach_behind;
+      case PassIntegrator::Beam::kFree: return b.range;
+      default: return 0.0;
     }
-    if (r >= g.range_min_m) return config.no_return_clear_m;  // includes +inf
-    return 0.0;
   };
 
   for (int i = 0; i < n; ++i) {

@@ -44,8 +44,6 @@ struct LocalizerConfig {
   std::string validate() const;
 };
 
-enum class TrackState { kTracking, kLost, kSlamOff };
-
 struct LocalizeResult {
   Pose2 T_map_sensor;          // the best estimate, never NaN
   Pose2 T_map_sensor_guess;    // the prediction registration started from
