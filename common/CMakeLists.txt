@@ -5,6 +5,7 @@ add_library(tsdslam_common
   src/evaluation.cpp
   src/map_io.cpp
   src/config.cpp
+  src/range_codec.cpp
 )
 add_library(tsdslam::common ALIAS tsdslam_common)
 target_include_directories(tsdslam_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -31,6 +31,7 @@ struct EvalReport {
   tsdslam::common::RelationErrors relations;
   std::optional<tsdslam::common::AteResult> ate;
   bool ate_aligned = false;
+  bool has_relations = true;
 };
 
 /// printf into a std::string (the figures are short; 256 characters are plenty).
@@ -46,11 +47,13 @@ std::string Format(const char* format, Args... args) {
 std::string SummaryText(const EvalReport& report) {
   const tsdslam::common::RelationErrors& r = report.relations;
   std::string text;
-  text += Format("relations matched: %d / %d\n", r.relations_matched, r.relations_total);
-  text += Format("translation error: %.4f +- %.4f m (max %.4f)\n", r.translation_mean_m,
-                 r.translation_std_m, r.translation_max_m);
-  text += Format("rotation error:    %.3f +- %.3f deg (max %.3f)\n", r.rotation_mean_deg,
-                 r.rotation_std_deg, r.rotation_max_deg);
+  if (report.has_relations) {
+    text += Format("relations matched: %d / %d\n", r.relations_matched, r.relations_total);
+    text += Format("translation error: %.4f +- %.4f m (max %.4f)\n", r.translation_mean_m,
+                   r.translation_std_m, r.translation_max_m);
+    text += Format("rotation error:    %.3f +- %.3f deg (max %.3f)\n", r.rotation_mean_deg,
+                   r.rotation_std_deg, r.rotation_max_deg);
+  }
   if (report.ate) {
     text += Format("ate (%s): rmse %.4f m, mean %.4f m, max %.4f m over %d poses\n",
                    report.ate_aligned ? "aligned" : "unaligned", report.ate->rmse_m,
@@ -89,9 +92,12 @@ std::string SummaryJson(const EvalReport& report, double max_stamp_gap_s) {
 EvalReport Evaluate(const EvalConfig& config) {
   namespace common = tsdslam::common;
   const common::Trajectory estimate = common::ReadTum(config.trajectory_path);
-  const std::vector<common::Relation> relations = common::ReadRelations(config.relations_path);
   EvalReport report;
-  report.relations = common::EvaluateRelations(estimate, relations, config.max_stamp_gap_s);
+  report.has_relations = !config.relations_path.empty();
+  if (report.has_relations) {
+    const std::vector<common::Relation> relations = common::ReadRelations(config.relations_path);
+    report.relations = common::EvaluateRelations(estimate, relations, config.max_stamp_gap_s);
+  }
   if (!config.reference_path.empty()) {
     const common::Trajectory reference = common::ReadTum(config.reference_path);
     report.ate = common::AbsoluteTrajectoryError(estimate, reference, config.align_se2,
@@ -113,8 +119,7 @@ int main(int argc, char** argv) {
   app.add_option("TRAJECTORY", config.trajectory_path, "Estimated trajectory (TUM format)")
       ->required();
   app.add_option("RELATIONS", config.relations_path,
-                 "Relations file: stamp1 stamp2 dx dy dz droll dpitch dyaw")
-      ->required();
+                 "Relations file: stamp1 stamp2 dx dy dz droll dpitch dyaw (optional with --reference)");
   CLI::Option* reference = app.add_option("--reference", config.reference_path,
                                           "Reference trajectory (TUM) for the absolute error");
   app.add_flag("--align", config.align_se2,
@@ -131,6 +136,10 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : kExitBadInput;
   }
+  if (config.relations_path.empty() && config.reference_path.empty()) {
+    std::cerr << "tsdslam-eval: give RELATIONS, --reference, or both (see --help)\n";
+    return kExitBadInput;
+  }
 
   EvalReport report;
   try {
@@ -145,6 +154,7 @@ int main(int argc, char** argv) {
   }
   std::cout << SummaryText(report);
   const tsdslam::common::RelationErrors& r = report.relations;
+  if (!report.has_relations) return report.ate && report.ate->matched > 0 ? 0 : kExitNoMatch;
   if (r.relations_matched == 0) {
     std::cerr << "tsdslam-eval: no relation matched a pose within " << config.max_stamp_gap_s
               << " s: is this the trajectory for these relations?\n";

@@ -1,7 +1,10 @@
 #pragma once
 // A minimal 2D simulator core: a world made of wall segments and a LIDAR model that scans it by
 // exact ray-segment intersection. It feeds the tests and benchmarks of the SLAM core with scans
-// whose true pose is known, and is the seed of the multi-robot simulator.
+// whose true pose is known. The multi-robot simulator builds on it: world_io.hpp (worlds from
+// YAML wall lists and occupancy pictures), motion.hpp (time-parameterised paths), odometry.hpp
+// (drifting wheel odometry), scenario.hpp (robots of a scenario file) and robot_simulator.hpp
+// (one robot's scans).
 //
 // Thread safety: World and LidarModel are plain values; SimulateScan reads them only and may run
 // concurrently as long as every thread passes its own random generator.

@@ -1,0 +1,115 @@
+#pragma once
+// The robot side of tsdslam: a small library a robot's own C++ code links to send its scans (with
+// odometry when it has it) and receive its own poses. It announces the robot on construction
+// (reliable, transient local, so a server started later still learns of it), writes scans best
+// effort, and reads poses only from the robot's own partition, so other robots' poses never
+// reach it.
+//
+// Thread safety: publishScan may be called from any one thread; the pose callback runs on the
+// client's own receive thread; latestPose and counters may be called from any thread.
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <Eigen/Core>
+
+#include "tsdslam/slam/pose2.hpp"
+#include "tsdslam/slam/scan.hpp"
+
+namespace tsdslam::client {
+
+struct ClientConfig {
+  std::string robot;  // 1-31 characters of [A-Za-z0-9_-]
+  uint32_t domain_id = 0;
+  /// Cyclone DDS XML text or file:// URI of the robot's own; empty: the CYCLONEDDS_URI variable.
+  std::string dds_config;
+  /// lan, radio or jammed (per-topic QoS).
+  std::string link_profile = "lan";
+  /// Sensor geometry announced to the server (scans must match its beam count).
+  slam::ScanGeometry geometry;
+  double footprint_half_size_m = 0.3;
+  /// Where the robot's sensor is in the map when it starts; none: the map origin.
+  std::optional<slam::Pose2> T_map_sensor_start;
+  bool slam_enabled = true;
+  /// Compact range encoding (common/range_codec.hpp); false: 2 bytes per beam.
+  bool compact_ranges = true;
+};
+
+/// A pose the server sent for one of this robot's scans.
+struct PoseUpdate {
+  uint32_t scan_seq = 0;
+  double scan_stamp_s = 0.0;
+  slam::Pose2 T_map_sensor;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+  uint8_t state = 0;  // wire STATE_* (see tsdslam::dds::StateName)
+  /// Local time from publishScan of that scan to the pose's arrival; NaN when unknown.
+  double latency_s = 0.0;
+};
+
+struct ClientCounters {
+  uint64_t scans_sent = 0;
+  uint64_t poses_received = 0;
+  uint64_t poses_for_other_robots = 0;  // should stay 0: partitions keep them away
+};
+
+class RobotClient {
+ public:
+  /// Creates the DDS entities and announces the robot. Throws std::invalid_argument for a bad
+  /// config, dds::DdsError when DDS fails.
+  explicit RobotClient(const ClientConfig& config);
+  ~RobotClient();
+  RobotClient(const RobotClient&) = delete;
+  RobotClient& operator=(const RobotClient&) = delete;
+
+  /// Sends one scan (its odometry too when set); returns its sequence number.
+  uint32_t publishScan(const slam::LaserScan& scan);
+  /// Called on the client's thread for each pose received.
+  void onPose(std::function<void(const PoseUpdate&)> callback);
+  std::optional<PoseUpdate> latestPose() const;
+  ClientCounters counters() const;
+  /// Waits until a server's scan reader and pose writer are matched (discovery done).
+  bool waitForServer(double timeout_s) const;
+  const ClientConfig& config() const { return config_; }
+
+ private:
+  struct Dds;
+  void receiveLoop();
+
+  ClientConfig config_;
+  std::unique_ptr<Dds> dds_;
+  mutable std::mutex mutex_;
+  std::function<void(const PoseUpdate&)> callback_;
+  std::optional<PoseUpdate> latest_;
+  ClientCounters counters_;
+  uint32_t next_seq_ = 0;
+  std::atomic<bool> running_{true};
+  std::thread thread_;
+};
+
+/// Operator commands to the server (start / stop SLAM for a robot, set its pose, save the map).
+class CommandClient {
+ public:
+  CommandClient(uint32_t domain_id, const std::string& dds_config, const std::string& link_profile);
+  ~CommandClient();
+  /// Each returns false when no server is matched within timeout_s or the write failed.
+  bool startSlam(const std::string& robot, const std::optional<slam::Pose2>& pose,
+                 double timeout_s = 5.0);
+  bool stopSlam(const std::string& robot, double timeout_s = 5.0);
+  bool setPose(const std::string& robot, const slam::Pose2& pose, double timeout_s = 5.0);
+  bool saveMap(const std::string& directory, double timeout_s = 5.0);
+
+ private:
+  struct Dds;
+  bool send(uint8_t kind, const std::string& robot, const std::optional<slam::Pose2>& pose,
+            const std::string& path, double timeout_s);
+  std::unique_ptr<Dds> dds_;
+  uint32_t next_id_ = 1;
+};
+
+}  // namespace tsdslam::client

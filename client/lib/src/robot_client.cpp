@@ -1,0 +1,196 @@
+#include "tsdslam/client/robot_client.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <stdexcept>
+
+#include "tsdslam/dds/qos.hpp"
+#include "tsdslam/dds/wire.hpp"
+
+namespace tsdslam::client {
+namespace {
+using Clock = std::chrono::steady_clock;
+
+bool WaitFor(const std::function<bool()>& done, double timeout_s) {
+  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+  while (!done()) {
+    if (Clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+}  // namespace
+
+struct RobotClient::Dds {
+  Dds(const ClientConfig& c, dds::LinkProfile p)
+      : profile(p),
+        participant({c.domain_id, c.dds_config}),
+        scan_topic(participant),
+        pose_topic(participant),
+        announce_topic(participant),
+        subscriber(dds::CreateSubscriber(participant, dds::RobotPartition(c.robot))),
+        scan_writer(participant.get(), scan_topic, dds::ScanQos(p)),
+        announce_writer(participant.get(), announce_topic, dds::AnnounceQos(p)),
+        pose_reader(subscriber.get(), pose_topic, dds::PoseQos(p)),
+        waitset(participant),
+        wake(participant) {
+    waitset.attach(pose_reader.condition());
+    waitset.attach(wake.get());
+  }
+  dds::LinkProfile profile;
+  dds::Participant participant;
+  dds::Topic<tsdslam_wire_LaserScan> scan_topic;
+  dds::Topic<tsdslam_wire_RobotPose> pose_topic;
+  dds::Topic<tsdslam_wire_Announce> announce_topic;
+  dds::Entity subscriber;
+  dds::Writer<tsdslam_wire_LaserScan> scan_writer;
+  dds::Writer<tsdslam_wire_Announce> announce_writer;
+  dds::Reader<tsdslam_wire_RobotPose> pose_reader;
+  dds::WaitSet waitset;
+  dds::GuardCondition wake;
+  std::mutex sent_mutex;
+  std::map<uint32_t, Clock::time_point> sent;  // seq -> send time, for latency
+};
+
+RobotClient::RobotClient(const ClientConfig& config) : config_(config) {
+  if (auto why = dds::ValidateRobotName(config.robot); !why.empty()) throw std::invalid_argument(why);
+  if (auto why = config.geometry.validate(); !why.empty()) throw std::invalid_argument(why);
+  dds_ = std::make_unique<Dds>(config_, dds::ParseLinkProfile(config.link_profile));
+  tsdslam_wire_Announce a{};
+  dds::CopyBounded(a.robot, config.robot);
+  a.geometry = dds::ToWire(config.geometry);
+  a.footprint_half_size_m = static_cast<float>(config.footprint_half_size_m);
+  a.has_start_pose = config.T_map_sensor_start.has_value();
+  if (config.T_map_sensor_start) a.T_map_sensor_start = dds::ToWire(*config.T_map_sensor_start);
+  a.slam_enabled = config.slam_enabled;
+  dds_->announce_writer.write(a);
+  thread_ = std::thread([this] { receiveLoop(); });
+}
+
+RobotClient::~RobotClient() {
+  running_ = false;
+  if (dds_) dds_->wake.raise();
+  if (thread_.joinable()) thread_.join();
+}
+
+uint32_t RobotClient::publishScan(const slam::LaserScan& scan) {
+  dds::WireScan wire;
+  const uint32_t seq = next_seq_++;
+  dds::ToWire(scan, config_.robot, seq,
+              config_.compact_ranges ? tsdslam_wire_RANGES_COMPACT : tsdslam_wire_RANGES_UINT16_MM,
+              &wire);
+  {
+    std::lock_guard<std::mutex> lock(dds_->sent_mutex);
+    dds_->sent[seq] = Clock::now();
+    while (dds_->sent.size() > 256) dds_->sent.erase(dds_->sent.begin());
+  }
+  dds_->scan_writer.write(wire.sample);
+  std::lock_guard<std::mutex> lock(mutex_);
+  counters_.scans_sent++;
+  return seq;
+}
+
+void RobotClient::onPose(std::function<void(const PoseUpdate&)> callback) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  callback_ = std::move(callback);
+}
+
+std::optional<PoseUpdate> RobotClient::latestPose() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return latest_;
+}
+
+ClientCounters RobotClient::counters() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return counters_;
+}
+
+bool RobotClient::waitForServer(double timeout_s) const {
+  return WaitFor([this] {
+    return dds_->scan_writer.matchedReaders() > 0 && dds_->pose_reader.matchedWriters() > 0;
+  }, timeout_s);
+}
+
+void RobotClient::receiveLoop() {
+  while (running_) {
+    dds_->waitset.wait(DDS_MSECS(200));
+    dds_->pose_reader.takeEach([&](const tsdslam_wire_RobotPose& w, const dds_sample_info_t&) {
+      const Clock::time_point now = Clock::now();
+      if (dds::FromBounded(w.robot) != config_.robot) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        counters_.poses_for_other_robots++;
+        return;
+      }
+      PoseUpdate u;
+      if (!dds::FromWire(w.T_map_sensor, &u.T_map_sensor)) return;
+      u.scan_seq = w.scan_seq;
+      u.scan_stamp_s = dds::ToSeconds(w.scan_stamp_ns);
+      u.state = w.state;
+      const int upper[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+      for (int k = 0; k < 6; ++k) {
+        u.covariance(upper[k][0], upper[k][1]) = w.covariance[k];
+        u.covariance(upper[k][1], upper[k][0]) = w.covariance[k];
+      }
+      u.latency_s = std::numeric_limits<double>::quiet_NaN();
+      {
+        std::lock_guard<std::mutex> lock(dds_->sent_mutex);
+        if (auto it = dds_->sent.find(w.scan_seq); it != dds_->sent.end()) {
+          u.latency_s = std::chrono::duration<double>(now - it->second).count();
+        }
+      }
+      std::function<void(const PoseUpdate&)> callback;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        latest_ = u;
+        counters_.poses_received++;
+        callback = callback_;
+      }
+      if (callback) callback(u);
+    });
+  }
+}
+
+struct CommandClient::Dds {
+  Dds(uint32_t domain, const std::string& config, dds::LinkProfile p)
+      : participant({domain, config}), topic(participant), writer(participant.get(), topic, dds::CommandQos(p)) {}
+  dds::Participant participant;
+  dds::Topic<tsdslam_wire_Command> topic;
+  dds::Writer<tsdslam_wire_Command> writer;
+};
+
+CommandClient::CommandClient(uint32_t domain_id, const std::string& dds_config,
+                             const std::string& link_profile)
+    : dds_(std::make_unique<Dds>(domain_id, dds_config, dds::ParseLinkProfile(link_profile))) {}
+CommandClient::~CommandClient() = default;
+
+bool CommandClient::send(uint8_t kind, const std::string& robot,
+                         const std::optional<slam::Pose2>& pose, const std::string& path,
+                         double timeout_s) {
+  if (!WaitFor([this] { return dds_->writer.matchedReaders() > 0; }, timeout_s)) return false;
+  tsdslam_wire_Command c{};
+  c.id = next_id_++;
+  c.kind = kind;
+  dds::CopyBounded(c.robot, robot);
+  c.has_pose = pose.has_value();
+  if (pose) c.pose = dds::ToWire(*pose);
+  dds::CopyBounded(c.path, path);
+  return dds_->writer.write(c);
+}
+
+bool CommandClient::startSlam(const std::string& robot, const std::optional<slam::Pose2>& pose,
+                              double timeout_s) {
+  return send(tsdslam_wire_COMMAND_START_SLAM, robot, pose, "", timeout_s);
+}
+bool CommandClient::stopSlam(const std::string& robot, double timeout_s) {
+  return send(tsdslam_wire_COMMAND_STOP_SLAM, robot, std::nullopt, "", timeout_s);
+}
+bool CommandClient::setPose(const std::string& robot, const slam::Pose2& pose, double timeout_s) {
+  return send(tsdslam_wire_COMMAND_SET_POSE, robot, pose, "", timeout_s);
+}
+bool CommandClient::saveMap(const std::string& directory, double timeout_s) {
+  return send(tsdslam_wire_COMMAND_SAVE_MAP, "", std::nullopt, directory, timeout_s);
+}
+
+}  // namespace tsdslam::client

@@ -1,0 +1,135 @@
+#pragma once
+// The tsdslam server (the paper's Fig. 2): robots send scans over DDS; one localize thread per
+// robot registers its newest scan against the shared TSD grid and answers with a pose on that
+// robot's own partition; one mapping thread integrates localized scans from a bounded FIFO queue;
+// one grid thread publishes changed occupancy tiles at a low rate and robot status.
+//
+// Lock discipline: the grid sits behind a writer-preferring reader/writer lock. Localize threads
+// hold it shared for the whole localization (raycasting reads partitions), the mapping thread
+// holds it exclusively for one integration, the grid thread shared for one export. So no reader
+// ever sees a half-written partition, and the mapping thread is never starved by readers.
+// Robot tables have their own mutex, never held while waiting for the grid lock.
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tsdslam/common/trajectory_io.hpp"
+#include "tsdslam/server/server_config.hpp"
+#include "tsdslam/server/shared_mutex.hpp"
+#include "tsdslam/slam/localizer.hpp"
+#include "tsdslam/slam/tsd_grid.hpp"
+
+namespace tsdslam::server {
+
+/// Counters of one robot (the RobotStatus sample carries the same).
+struct RobotCounters {
+  uint32_t received = 0;
+  uint32_t localized = 0;
+  uint32_t integrated = 0;
+  uint32_t dropped = 0;       // replaced by a newer scan before its localization
+  uint32_t lost = 0;          // sequence gaps
+  uint32_t rejected[6] = {};  // by wire REJECT_* reason
+  uint32_t registration_failures = 0;
+  uint32_t queue_overflows = 0;
+  float last_latency_ms = 0.0f;
+};
+
+struct RobotSnapshot {
+  std::string name;
+  uint8_t state = 0;  // wire STATE_*
+  slam::Pose2 T_map_sensor;
+  RobotCounters counters;
+  common::Trajectory trajectory;
+};
+
+struct ServerStats {
+  std::vector<RobotSnapshot> robots;
+  size_t queue_max_depth = 0;
+  size_t queue_overflows = 0;
+  uint32_t scans_rejected_unknown = 0;  // scans naming no known robot
+  uint32_t map_tiles_published = 0;
+  uint32_t map_version = 0;
+};
+
+class Server {
+ public:
+  /// Validates the config (std::invalid_argument with the reason) and sets up nothing else.
+  explicit Server(ServerConfig config);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  /// Creates the DDS entities and starts the threads. Throws dds::DdsError on DDS failure.
+  void start();
+  /// Stops every thread (pending scans are not processed). Idempotent.
+  void shutdown();
+  /// True once every received scan has been localized and the mapping queue is empty, within
+  /// timeout_s (for tests).
+  bool waitUntilIdle(double timeout_s);
+  /// Writes PREFIX.pgm/.yaml/.png and PREFIX_DIR/NAME.tum of every robot; returns the files.
+  std::vector<std::string> saveOutputs(const std::string& directory);
+
+  ServerStats stats() const;
+  /// Occupancy of the whole map now.
+  slam::OccupancyGrid exportMap() const;
+
+ private:
+  struct Robot;
+  struct MappingItem;
+
+  Robot* findRobot(const std::string& name);
+  Robot* addRobot(const RobotConfig& config, bool from_announce);
+  void receiveLoop();
+  void localizeLoop(Robot* robot);
+  void mappingLoop();
+  void gridLoop();
+  void publishMap();
+  void publishStatus();
+  void handleCommands();
+  void handleAnnounces();
+  void handleScans();
+  void reject(Robot* robot, uint8_t reason, const std::string& robot_name, const std::string& why);
+
+  ServerConfig config_;
+  struct Dds;
+  std::unique_ptr<Dds> dds_;
+
+  mutable WriterPreferringSharedMutex grid_mutex_;
+  slam::TsdGrid grid_;
+
+  mutable std::mutex robots_mutex_;
+  std::vector<std::unique_ptr<Robot>> robots_;
+
+  mutable std::mutex queue_mutex_;
+  std::condition_variable queue_cv_;
+  std::deque<std::unique_ptr<MappingItem>> queue_;
+  size_t queue_max_depth_ = 0;
+  size_t queue_overflows_ = 0;
+  int mapping_busy_ = 0;
+
+  std::atomic<bool> running_{false};
+  std::atomic<int64_t> map_seed_time_ns_{0};  // steady clock of the map's first scan, 0: none yet
+  std::atomic<uint32_t> rejected_unknown_{0};
+  std::atomic<uint32_t> tiles_published_{0};
+  std::atomic<uint32_t> map_version_{0};
+  std::mutex save_mutex_;
+  std::vector<std::string> save_requests_;
+
+  std::thread receive_thread_;
+  std::thread mapping_thread_;
+  std::thread grid_thread_;
+  std::mutex grid_wake_mutex_;
+  std::condition_variable grid_wake_cv_;
+};
+
+}  // namespace tsdslam::server

@@ -1,0 +1,214 @@
+#include "tsdslam/server/server_config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <yaml-cpp/yaml.h>
+
+#include "tsdslam/common/config.hpp"
+#include "tsdslam/dds/qos.hpp"
+#include "tsdslam/dds/wire.hpp"
+
+namespace tsdslam::server {
+namespace {
+
+template <typename T>
+T Get(const YAML::Node& node, const std::string& key) {
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    throw std::runtime_error("key '" + key + "': bad value '" + YAML::Dump(node) + "'");
+  }
+}
+
+slam::Pose2 PoseFromNode(const YAML::Node& node, const std::string& key) {
+  if (!node.IsSequence() || node.size() != 3) {
+    throw std::runtime_error("key '" + key + "': expected [x_m, y_m, theta_rad]");
+  }
+  slam::Pose2 p{Get<double>(node[0], key), Get<double>(node[1], key), Get<double>(node[2], key)};
+  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.theta)) {
+    throw std::runtime_error("key '" + key + "': not finite");
+  }
+  return p;
+}
+
+void ApplyServerSection(const YAML::Node& section, ServerConfig* c) {
+  if (!section.IsMap()) throw std::runtime_error("key 'server': expected a mapping");
+  for (const auto& kv : section) {
+    const std::string key = kv.first.as<std::string>();
+    const std::string full = "server." + key;
+    const YAML::Node& v = kv.second;
+    if (key == "domain_id") c->domain_id = Get<uint32_t>(v, full);
+    else if (key == "dds_config_path") c->dds_config_path = Get<std::string>(v, full);
+    else if (key == "link_profile") c->link_profile = Get<std::string>(v, full);
+    else if (key == "map_publish_rate_hz") c->map_publish_rate_hz = Get<double>(v, full);
+    else if (key == "status_rate_hz") c->status_rate_hz = Get<double>(v, full);
+    else if (key == "mapping_queue_capacity") c->mapping_queue_capacity = Get<int>(v, full);
+    else if (key == "own_integration_wait_ms") c->own_integration_wait_ms = Get<int>(v, full);
+    else if (key == "founding_window_s") c->founding_window_s = Get<double>(v, full);
+    else if (key == "accept_announced_robots") c->accept_announced_robots = Get<bool>(v, full);
+    else if (key == "join_min_accepted_scans") c->join_min_accepted_scans = Get<int>(v, full);
+    else if (key == "max_stamp_jump_s") c->max_stamp_jump_s = Get<double>(v, full);
+    else if (key == "output_dir") c->output_dir = Get<std::string>(v, full);
+    else throw std::runtime_error("unknown key '" + full + "'");
+  }
+}
+
+void ApplyRobotsSection(const YAML::Node& section, ServerConfig* c) {
+  if (!section.IsSequence()) throw std::runtime_error("key 'robots': expected a list");
+  c->robots.clear();
+  for (size_t i = 0; i < section.size(); ++i) {
+    const YAML::Node& r = section[i];
+    const std::string where = "robots[" + std::to_string(i) + "]";
+    if (!r.IsMap()) throw std::runtime_error("key '" + where + "': expected a mapping");
+    RobotConfig robot;
+    for (const auto& kv : r) {
+      const std::string key = kv.first.as<std::string>();
+      const std::string full = where + "." + key;
+      if (key == "name") robot.name = Get<std::string>(kv.second, full);
+      else if (key == "start_pose") robot.T_map_sensor_start = PoseFromNode(kv.second, full);
+      else if (key == "footprint_half_size_m") robot.footprint_half_size_m = Get<double>(kv.second, full);
+      else if (key == "slam_enabled") robot.slam_enabled = Get<bool>(kv.second, full);
+      else throw std::runtime_error("unknown key '" + full + "'");
+    }
+    c->robots.push_back(robot);
+  }
+}
+
+}  // namespace
+
+std::string ServerConfig::validate() const {
+  try {
+    dds::ParseLinkProfile(link_profile);
+  } catch (const std::exception& e) {
+    return std::string("server.link_profile: ") + e.what();
+  }
+  if (!(map_publish_rate_hz > 0.0 && map_publish_rate_hz <= 50.0)) {
+    return "server.map_publish_rate_hz must be in (0, 50]";
+  }
+  if (!(status_rate_hz > 0.0 && status_rate_hz <= 50.0)) return "server.status_rate_hz must be in (0, 50]";
+  if (mapping_queue_capacity < 1) return "server.mapping_queue_capacity must be >= 1";
+  if (own_integration_wait_ms < 0 || own_integration_wait_ms > 1000) {
+    return "server.own_integration_wait_ms must be in [0, 1000]";
+  }
+  if (!(founding_window_s >= 0.0)) return "server.founding_window_s must be >= 0";
+  if (join_min_accepted_scans < 1) return "server.join_min_accepted_scans must be >= 1";
+  if (!(max_stamp_jump_s > 0.0)) return "server.max_stamp_jump_s must be positive";
+  if (output_dir.empty()) return "server.output_dir must not be empty";
+  std::set<std::string> names;
+  for (const RobotConfig& r : robots) {
+    if (auto why = dds::ValidateRobotName(r.name); !why.empty()) return "robots: " + why;
+    if (!names.insert(r.name).second) return "robots: name '" + r.name + "' given twice";
+    if (!(r.footprint_half_size_m > 0.0 && r.footprint_half_size_m < 10.0)) {
+      return "robots." + r.name + ".footprint_half_size_m must be in (0, 10)";
+    }
+  }
+  return slam.validate();
+}
+
+void ApplyServerYaml(const std::string& yaml_text, ServerConfig* config) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(std::string("YAML syntax: ") + e.what());
+  }
+  if (root.IsNull()) return;
+  if (!root.IsMap()) throw std::runtime_error("expected a mapping at the top level");
+  YAML::Node rest(YAML::NodeType::Map);
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>();
+    if (key == "server") ApplyServerSection(kv.second, config);
+    else if (key == "robots") ApplyRobotsSection(kv.second, config);
+    else rest[key] = kv.second;
+  }
+  if (rest.size() > 0) {
+    YAML::Emitter out;
+    out << rest;
+    common::ApplyConfigYaml(out.c_str(), &config->slam);
+  }
+  if (auto why = config->validate(); !why.empty()) throw std::runtime_error(why);
+}
+
+ServerConfig LoadServerConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  std::stringstream text;
+  text << in.rdbuf();
+  ServerConfig config;
+  try {
+    ApplyServerYaml(text.str(), &config);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  return config;
+}
+
+std::string ServerConfigToYaml(const ServerConfig& c) {
+  std::ostringstream o;
+  o << "# tsdslam-server settings. Every key is optional: a missing key keeps its default.\n\n"
+    << "server:\n"
+    << "  # DDS domain of all tsdslam traffic\n  domain_id: " << c.domain_id << "\n"
+    << "  # Cyclone DDS configuration file (deploy/lan.xml, radio.xml, jammed.xml); empty: CYCLONEDDS_URI\n"
+    << "  dds_config_path: \"" << c.dds_config_path << "\"\n"
+    << "  # per-topic QoS: lan, radio or jammed\n  link_profile: " << c.link_profile << "\n"
+    << "  # how often changed map tiles are published\n  map_publish_rate_hz: " << c.map_publish_rate_hz << "\n"
+    << "  # how often robot status is published\n  status_rate_hz: " << c.status_rate_hz << "\n"
+    << "  # localized scans waiting for integration; beyond this a scan is not integrated (counted)\n"
+    << "  mapping_queue_capacity: " << c.mapping_queue_capacity << "\n"
+    << "  # wait up to this long for a robot's previous scan to be integrated before localizing its next (0: never)\n"
+    << "  own_integration_wait_ms: " << c.own_integration_wait_ms << "\n"
+    << "  # robots with a start pose whose first scan comes this soon after the map's first seed it with it\n"
+    << "  founding_window_s: " << c.founding_window_s << "\n"
+    << "  # robots not listed below may join by announcing themselves\n"
+    << "  accept_announced_robots: " << (c.accept_announced_robots ? "true" : "false") << "\n"
+    << "  # a robot joining an existing map integrates after this many accepted registrations in a row\n"
+    << "  join_min_accepted_scans: " << c.join_min_accepted_scans << "\n"
+    << "  # scans stamped this far after the robot's previous scan are rejected\n"
+    << "  max_stamp_jump_s: " << c.max_stamp_jump_s << "\n"
+    << "  # map.pgm/.yaml/.png and NAME.tum are written here on shutdown\n"
+    << "  output_dir: " << c.output_dir << "\n\n"
+    << "# robots known in advance: name, start_pose [x_m, y_m, theta_rad], footprint_half_size_m,\n"
+    << "# slam_enabled. Others announce themselves.\n";
+  if (c.robots.empty()) {
+    o << "robots: []\n";
+  } else {
+    o << "robots:\n";
+    for (const RobotConfig& r : c.robots) {
+      o << "  - name: " << r.name << "\n";
+      if (r.T_map_sensor_start) {
+        o << "    start_pose: [" << r.T_map_sensor_start->x << ", " << r.T_map_sensor_start->y
+          << ", " << r.T_map_sensor_start->theta << "]\n";
+      }
+      o << "    footprint_half_size_m: " << r.footprint_half_size_m << "\n"
+        << "    slam_enabled: " << (r.slam_enabled ? "true" : "false") << "\n";
+    }
+  }
+  std::string slam_yaml = common::ConfigToYaml(c.slam);
+  // Drop the core's own header line; the sections follow.
+  if (const size_t first_section = slam_yaml.find("\ngrid:"); first_section != std::string::npos) {
+    slam_yaml = slam_yaml.substr(first_section);
+  }
+  o << "\n# SLAM core settings" << slam_yaml;
+  return o.str();
+}
+
+slam::Pose2 ParsePoseText(const std::string& text) {
+  std::stringstream in(text);
+  double v[3];
+  char sep = 0;
+  if (!(in >> v[0] >> sep) || sep != ',' || !(in >> v[1] >> sep) || sep != ',' || !(in >> v[2])) {
+    throw std::invalid_argument("pose '" + text + "': expected x,y,theta");
+  }
+  std::string trailing;
+  if (in >> trailing) throw std::invalid_argument("pose '" + text + "': trailing text");
+  for (double x : v) {
+    if (!std::isfinite(x)) throw std::invalid_argument("pose '" + text + "': not finite");
+  }
+  return {v[0], v[1], v[2]};
+}
+
+}  // namespace tsdslam::server

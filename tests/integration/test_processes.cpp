@@ -1,0 +1,151 @@
+// End-to-end runs of real processes on loopback: tsdslam-server with tsdslam-robot clients
+// (deploy/run-sim.sh), and a recorded log replayed through the network against tsdslam-offline.
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tsdslam/common/evaluation.hpp"
+#include "tsdslam/common/map_io.hpp"
+#include "tsdslam/common/trajectory_io.hpp"
+
+namespace tsdslam {
+namespace {
+
+const std::string kRepo = TSDSLAM_SOURCE_DIR;
+const std::string kBin = TSDSLAM_BIN_DIR;
+
+std::string OutDir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/tsdslam-" + name + "-" + std::to_string(getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+int RunShell(const std::string& command) {
+  const std::string env = "CYCLONEDDS_URI=file://" + kRepo + "/deploy/loopback.xml TSDSLAM_DDS_TAG=it-" +
+                          std::to_string(getpid()) + "-" + std::to_string(std::rand()) +
+                          " TSDSLAM_BIN_DIR=" + kBin + " ";
+  const int status = std::system((env + command).c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+double Ate(const std::string& dir, const std::string& robot, int* matched) {
+  const auto estimate = common::ReadTum(dir + "/" + robot + ".tum");
+  const auto truth = common::ReadTum(dir + "/" + robot + ".gt.tum");
+  const common::AteResult ate = common::AbsoluteTrajectoryError(estimate, truth, false, 0.01);
+  *matched = ate.matched;
+  return ate.rmse_m;
+}
+
+// From a robot log's summary line: "<name>: S scans sent, P poses received (x %), O for other robots".
+void ExpectOwnPosesOnly(const std::string& log_path, double min_fraction) {
+  const std::string log = ReadText(log_path);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"((\d+) scans sent, (\d+) poses received \([0-9.]+ %\), (\d+) for other robots)")))
+      << log_path << ":\n" << log;
+  const double sent = std::stod(m[1]), received = std::stod(m[2]), others = std::stod(m[3]);
+  EXPECT_GT(sent, 100);
+  EXPECT_GE(received, min_fraction * sent) << log_path;
+  EXPECT_EQ(others, 0) << log_path;
+}
+
+// Occupied cells within radius_m of any of the robots' true positions: a robot mapped as an
+// obstacle would show here (paths keep 0.4 m from walls).
+int OccupiedNearRobots(const slam::OccupancyGrid& map, const std::vector<common::Trajectory>& truths,
+                       double radius_m) {
+  std::vector<uint8_t> counted(map.cells.size(), 0);
+  int occupied = 0;
+  const int r_cells = static_cast<int>(std::ceil(radius_m / map.resolution_m));
+  for (const auto& truth : truths) {
+    for (const auto& p : truth) {
+      const int cx = static_cast<int>(std::floor((p.pose.x - map.origin_m.x()) / map.resolution_m));
+      const int cy = static_cast<int>(std::floor((p.pose.y - map.origin_m.y()) / map.resolution_m));
+      for (int y = cy - r_cells; y <= cy + r_cells; ++y) {
+        for (int x = cx - r_cells; x <= cx + r_cells; ++x) {
+          if (x < 0 || y < 0 || x >= map.width || y >= map.height) continue;
+          const size_t i = static_cast<size_t>(y) * map.width + x;
+          if (counted[i] || map.cells[i] != slam::OccupancyGrid::kOccupied) continue;
+          if ((map.cellCenter(x, y) - p.pose.translation()).norm() > radius_m) continue;
+          counted[i] = 1;
+          ++occupied;
+        }
+      }
+    }
+  }
+  return occupied;
+}
+
+TEST(Processes, ThreeRobotsMapOneOfficeTogether) {
+  const std::string dir = OutDir("three");
+  ASSERT_EQ(RunShell(kRepo + "/deploy/run-sim.sh --scenario " + kRepo +
+                "/deploy/worlds/demo-office.yaml --out " + dir + " > " + dir + "/run.log 2>&1"), 0)
+      << ReadText(dir + "/run.log") << ReadText(dir + "/server.log");
+  std::vector<common::Trajectory> truths;
+  for (const std::string robot : {"r1", "r2", "r3"}) {
+    int matched = 0;
+    const double rmse = Ate(dir, robot, &matched);
+    EXPECT_LE(rmse, 0.05) << robot;
+    EXPECT_GT(matched, 1000) << robot;
+    ExpectOwnPosesOnly(dir + "/" + robot + ".log", 0.95);
+    truths.push_back(common::ReadTum(dir + "/" + robot + ".gt.tum"));
+  }
+  const slam::OccupancyGrid map = common::ReadMapServer(dir + "/map.yaml");
+  EXPECT_GT(map.width * map.height, 100000);  // one shared map of the whole floor
+  EXPECT_LE(OccupiedNearRobots(map, truths, 0.2), 3) << "a robot was mapped as an obstacle";
+  EXPECT_TRUE(std::filesystem::exists(dir + "/map.png"));
+}
+
+TEST(Processes, ARobotJoiningLateLocalizesInTheExistingMap) {
+  const std::string dir = OutDir("late");
+  ASSERT_EQ(RunShell(kRepo + "/deploy/run-sim.sh --scenario " + kRepo +
+                "/deploy/worlds/late-join.yaml --out " + dir + " > " + dir + "/run.log 2>&1"), 0)
+      << ReadText(dir + "/run.log") << ReadText(dir + "/server.log");
+  for (const std::string robot : {"r1", "r2"}) {
+    int matched = 0;
+    EXPECT_LE(Ate(dir, robot, &matched), 0.05) << robot;
+    EXPECT_GT(matched, 500) << robot;
+  }
+  // r2 joined an existing map: the server had it localize before integrating.
+  EXPECT_NE(ReadText(dir + "/server.log").find("robot 'r2' added"), std::string::npos);
+}
+
+TEST(Processes, IntelReplayedThroughTheServerMatchesOffline) {
+  const std::string dir = OutDir("intel");
+  const std::string log = kRepo + "/../shared/datasets/intel.clf";
+  const std::string rel = kRepo + "/../shared/datasets/intel.rel";
+  ASSERT_EQ(RunShell(kBin + "/tsdslam-offline --quiet --log " + log + " --trajectory " + dir +
+                "/offline.tum > /dev/null"), 0);
+  const std::string server = kBin + "/tsdslam-server --output-dir " + dir + "/server --duration 300";
+  const std::string robot = kBin + "/tsdslam-robot --id intel --replay " + log +
+                            " --lockstep --quiet --trajectory " + dir + "/dds.tum";
+  ASSERT_EQ(RunShell("sh -c '" + server + " > " + dir + "/server.log 2>&1 & pid=$!; " + robot + " > " +
+                dir + "/robot.log 2>&1; rc=$?; kill -INT $pid; wait $pid; exit $rc'"), 0)
+      << ReadText(dir + "/robot.log") << ReadText(dir + "/server.log");
+  const auto relations = common::ReadRelations(rel);
+  const auto offline = common::EvaluateRelations(common::ReadTum(dir + "/offline.tum"), relations, 0.05);
+  const auto dds = common::EvaluateRelations(common::ReadTum(dir + "/dds.tum"), relations, 0.05);
+  EXPECT_EQ(dds.relations_matched, offline.relations_matched);
+  EXPECT_LE(dds.translation_mean_m, 1.1 * offline.translation_mean_m);
+  EXPECT_LE(dds.rotation_mean_deg, 1.1 * offline.rotation_mean_deg);
+  ExpectOwnPosesOnly(dir + "/robot.log", 1.0);
+}
+
+}  // namespace
+}  // namespace tsdslam

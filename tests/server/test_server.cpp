@@ -1,0 +1,225 @@
+// The server and the client library over real DDS participants on loopback, in one process:
+// poses go to their own robot only, SLAM can be stopped and resumed per robot, bad scans are
+// rejected and counted, and a robot tracks a simulated office run.
+
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "dds_test_env.hpp"
+#include "tsdslam/client/robot_client.hpp"
+#include "tsdslam/dds/qos.hpp"
+#include "tsdslam/dds/wire.hpp"
+#include "tsdslam/server/server.hpp"
+#include "tsdslam/sim/robot_simulator.hpp"
+#include "tsdslam/sim/scenario.hpp"
+#include "tsdslam/slam/occupancy.hpp"
+
+namespace tsdslam {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+const std::string kScenario = std::string(TSDSLAM_SOURCE_DIR) + "/deploy/worlds/demo-office.yaml";
+
+class ServerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { testing::UseLoopbackDds(); }
+
+  void SetUp() override {
+    scenario_ = sim::LoadScenario(kScenario);
+    server::ServerConfig config;
+    config.domain_id = 0;
+    config.output_dir = ::testing::TempDir() + "/server-test";
+    config.map_publish_rate_hz = 2.0;
+    server_ = std::make_unique<server::Server>(config);
+    server_->start();
+  }
+  void TearDown() override { server_->shutdown(); }
+
+  client::ClientConfig clientConfig(int robot) const {
+    const auto& rc = scenario_.robots[static_cast<size_t>(robot)];
+    client::ClientConfig c;
+    c.robot = rc.name;
+    c.geometry = rc.lidar.geometry;
+    c.footprint_half_size_m = rc.footprint_half_size_m;
+    c.T_map_sensor_start = sim::TruePose(scenario_, robot, rc.start_time_s);
+    return c;
+  }
+
+  // Sends a scan and waits for its pose; false on timeout.
+  static bool SendAndWait(client::RobotClient& client, const slam::LaserScan& scan,
+                          client::PoseUpdate* pose, double timeout_s = 5.0) {
+    const uint32_t seq = client.publishScan(scan);
+    const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+    while (Clock::now() < deadline) {
+      if (auto p = client.latestPose(); p && p->scan_seq == seq) {
+        *pose = *p;
+        return true;
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    return false;
+  }
+
+  const server::RobotSnapshot* robotStats(const server::ServerStats& stats, const std::string& name) {
+    for (const auto& r : stats.robots) {
+      if (r.name == name) return &r;
+    }
+    return nullptr;
+  }
+
+  sim::Scenario scenario_;
+  std::unique_ptr<server::Server> server_;
+};
+
+TEST_F(ServerTest, TracksASimulatedRobotAndAnswersOnlyIt) {
+  client::RobotClient a(clientConfig(0));
+  client::RobotClient b(clientConfig(1));
+  ASSERT_TRUE(a.waitForServer(10.0));
+  ASSERT_TRUE(b.waitForServer(10.0));
+  sim::RobotSimulator sim_a(scenario_, 0), sim_b(scenario_, 1);
+  double max_error_m = 0.0;
+  int answered = 0;
+  for (int k = 0; k < 200; ++k) {
+    auto sa = sim_a.next();
+    auto sb = sim_b.next();
+    ASSERT_TRUE(sa && sb);
+    client::PoseUpdate pa, pb;
+    ASSERT_TRUE(SendAndWait(a, sa->scan, &pa)) << "scan " << k;
+    ASSERT_TRUE(SendAndWait(b, sb->scan, &pb)) << "scan " << k;
+    answered += 2;
+    max_error_m = std::max(max_error_m, (pa.T_map_sensor.translation() - sa->T_world_sensor.translation()).norm());
+    max_error_m = std::max(max_error_m, (pb.T_map_sensor.translation() - sb->T_world_sensor.translation()).norm());
+  }
+  EXPECT_LT(max_error_m, 0.05);
+  EXPECT_EQ(a.counters().poses_for_other_robots, 0u);
+  EXPECT_EQ(b.counters().poses_for_other_robots, 0u);
+  EXPECT_GE(a.counters().poses_received, 200u);
+  EXPECT_GE(b.counters().poses_received, 200u);
+  ASSERT_TRUE(server_->waitUntilIdle(5.0));
+  const server::ServerStats stats = server_->stats();
+  ASSERT_EQ(stats.robots.size(), 2u);
+  for (const auto& r : stats.robots) {
+    EXPECT_EQ(r.counters.received, 200u);
+    EXPECT_EQ(r.counters.localized, 200u);
+    EXPECT_GT(r.counters.integrated, 20u);
+  }
+}
+
+TEST_F(ServerTest, StoppingSlamFreezesTheMapAndResumingTracksAgain) {
+  client::RobotClient a(clientConfig(0));
+  ASSERT_TRUE(a.waitForServer(10.0));
+  client::CommandClient commands(0, "", "lan");
+  sim::RobotSimulator sim(scenario_, 0);
+  client::PoseUpdate pose;
+  for (int k = 0; k < 60; ++k) {
+    auto s = sim.next();
+    ASSERT_TRUE(s);
+    ASSERT_TRUE(SendAndWait(a, s->scan, &pose));
+  }
+  ASSERT_TRUE(server_->waitUntilIdle(5.0));
+  ASSERT_TRUE(commands.stopSlam("r1"));
+  // Wait until the command took effect: poses come back in state SLAM_OFF.
+  bool off = false;
+  for (int k = 0; k < 100 && !off; ++k) {
+    auto s = sim.next();
+    ASSERT_TRUE(s);
+    ASSERT_TRUE(SendAndWait(a, s->scan, &pose));
+    off = pose.state == tsdslam_wire_STATE_SLAM_OFF;
+  }
+  ASSERT_TRUE(off);
+  ASSERT_TRUE(server_->waitUntilIdle(5.0));
+  const uint32_t integrated_before = robotStats(server_->stats(), "r1")->counters.integrated;
+  const slam::OccupancyGrid map_before = server_->exportMap();
+  for (int k = 0; k < 100; ++k) {  // 5 s of driving with SLAM off
+    auto s = sim.next();
+    ASSERT_TRUE(s);
+    ASSERT_TRUE(SendAndWait(a, s->scan, &pose));
+    EXPECT_EQ(pose.state, tsdslam_wire_STATE_SLAM_OFF);
+  }
+  ASSERT_TRUE(server_->waitUntilIdle(5.0));
+  EXPECT_EQ(robotStats(server_->stats(), "r1")->counters.integrated, integrated_before);
+  const slam::OccupancyGrid map_after = server_->exportMap();
+  EXPECT_EQ(map_after.cells, map_before.cells) << "the map changed while SLAM was off";
+
+  // Resume at the true pose of the next scan.
+  const double next_t = sim.nextStampS();
+  ASSERT_TRUE(commands.startSlam("r1", sim::TruePose(scenario_, 0, next_t)));
+  double max_error_m = 0.0;
+  int tracking = 0;
+  for (int k = 0; k < 100; ++k) {
+    auto s = sim.next();
+    ASSERT_TRUE(s);
+    ASSERT_TRUE(SendAndWait(a, s->scan, &pose));
+    if (pose.state == tsdslam_wire_STATE_TRACKING) {
+      ++tracking;
+      max_error_m = std::max(max_error_m, (pose.T_map_sensor.translation() - s->T_world_sensor.translation()).norm());
+    }
+  }
+  EXPECT_GT(tracking, 90);
+  EXPECT_LT(max_error_m, 0.05);
+  ASSERT_TRUE(server_->waitUntilIdle(5.0));
+  EXPECT_GT(robotStats(server_->stats(), "r1")->counters.integrated, integrated_before);
+}
+
+TEST_F(ServerTest, RejectsAndCountsBadScans) {
+  client::RobotClient a(clientConfig(0));
+  ASSERT_TRUE(a.waitForServer(10.0));
+  // A raw writer that can send anything, as a faulty or hostile robot would.
+  dds::Participant participant({0, ""});
+  dds::Topic<tsdslam_wire_LaserScan> topic(participant);
+  dds::Writer<tsdslam_wire_LaserScan> writer(participant.get(), topic, dds::ScanQos(dds::LinkProfile::kLan));
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while (writer.matchedReaders() == 0 && Clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  sim::RobotSimulator sim(scenario_, 0);
+  client::PoseUpdate pose;
+  auto good = sim.next();
+  ASSERT_TRUE(SendAndWait(a, good->scan, &pose));  // seq 0 from the real client
+
+  auto send = [&](const slam::LaserScan& scan, const std::string& robot, uint32_t seq,
+                  const std::function<void(tsdslam_wire_LaserScan&)>& spoil) {
+    dds::WireScan w;
+    dds::ToWire(scan, robot, seq, tsdslam_wire_RANGES_COMPACT, &w);
+    spoil(w.sample);
+    ASSERT_TRUE(writer.write(w.sample));
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));  // best effort: no burst
+  };
+  const slam::LaserScan next = sim.next()->scan;
+  send(next, "ghost", 1, [](tsdslam_wire_LaserScan&) {});                       // unknown robot
+  send(next, "r1", 1, [](tsdslam_wire_LaserScan& s) { s.geometry.beam_count = 0; });
+  send(next, "r1", 1, [](tsdslam_wire_LaserScan& s) { s.geometry.angle_increment_rad = NAN; });
+  send(next, "r1", 1, [](tsdslam_wire_LaserScan& s) { s.ranges._length /= 2; });  // truncated
+  send(next, "r1", 1, [](tsdslam_wire_LaserScan& s) { s.encoding = 7; });
+  send(next, "r1", 1, [](tsdslam_wire_LaserScan& s) { s.T_odom_sensor.x_m = INFINITY; });
+  send(next, "r1", 0, [](tsdslam_wire_LaserScan&) {});                           // replayed seq
+  send(next, "r1", 1, [](tsdslam_wire_LaserScan&) {});                           // valid
+  send(next, "r1", 2, [](tsdslam_wire_LaserScan& s) { s.stamp_ns -= 1000000; });  // stamp backwards
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const server::ServerStats stats = server_->stats();
+  const auto* r1 = robotStats(stats, "r1");
+  ASSERT_NE(r1, nullptr);
+  EXPECT_EQ(stats.scans_rejected_unknown, 1u);
+  EXPECT_EQ(r1->counters.rejected[tsdslam_wire_REJECT_BAD_GEOMETRY], 2u);
+  EXPECT_EQ(r1->counters.rejected[tsdslam_wire_REJECT_BAD_RANGES], 2u);
+  EXPECT_EQ(r1->counters.rejected[tsdslam_wire_REJECT_BAD_POSE], 1u);
+  EXPECT_EQ(r1->counters.rejected[tsdslam_wire_REJECT_SEQUENCE], 1u);
+  EXPECT_EQ(r1->counters.rejected[tsdslam_wire_REJECT_STAMP], 1u);
+  EXPECT_EQ(r1->counters.received, 2u);
+  // The server still serves robots.
+  client::RobotClient b(clientConfig(1));
+  ASSERT_TRUE(b.waitForServer(10.0));
+  sim::RobotSimulator sim_b(scenario_, 1);
+  for (int k = 0; k < 5; ++k) {
+    auto s = sim_b.next();
+    ASSERT_TRUE(SendAndWait(b, s->scan, &pose));
+    EXPECT_LT((pose.T_map_sensor.translation() - s->T_world_sensor.translation()).norm(), 0.05);
+  }
+}
+
+}  // namespace
+}  // namespace tsdslam

@@ -1,0 +1,8 @@
+tsdslam_add_test(test_sim
+  SOURCES
+    test_world_io.cpp
+    test_motion.cpp
+    test_scenario.cpp
+    test_robot_simulator.cpp
+    test_trackability.cpp
+  LIBS tsdslam::sim tsdslam::common tsdslam::slam)
