@@ -6,6 +6,7 @@ add_library(tsdslam_common
   src/map_io.cpp
   src/config.cpp
   src/range_codec.cpp
+  src/plot.cpp
 )
 add_library(tsdslam::common ALIAS tsdslam_common)
 target_include_directories(tsdslam_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -2,7 +2,8 @@
 # Runs tsdslam-server and one tsdslam-robot process per simulated robot of a scenario on
 # loopback, in real time, then scores every robot against its ground truth.
 # Writes to DIR: map.png (shared map, trajectories drawn), map.pgm + map.yaml, NAME.tum (estimate),
-# NAME.gt.tum (ground truth), NAME.log, server.log and accuracy.md (ATE per robot).
+# NAME.gt.tum (ground truth), NAME.client.tum (poses as the robot received them), NAME.log,
+# server.log and accuracy.md (ATE per robot).
 # Usage: deploy/run-sim.sh --scenario FILE.yaml --out DIR [--robots a,b,c] [--server-arg ARG]...
 #        [--robot-arg ARG]...    (binaries from build/bin; build first)
 set -euo pipefail
@@ -44,7 +45,7 @@ pids=()
 IFS=, read -ra names <<< "$robots"
 for name in "${names[@]}"; do
   "$bin/tsdslam-robot" --id "$name" --sim "$scenario" --epoch "$epoch" --quiet \
-    --trajectory "$out/$name.tum" --ground-truth "$out/$name.gt.tum" ${robot_args[@]+"${robot_args[@]}"} \
+    --trajectory "$out/$name.client.tum" --ground-truth "$out/$name.gt.tum" ${robot_args[@]+"${robot_args[@]}"} \
     > "$out/$name.log" 2>&1 &
   pids+=($!)
 done

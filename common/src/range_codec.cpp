@@ -132,12 +132,28 @@ std::vector<float> DequantizeRangesMm(const std::vector<uint32_t>& ranges_mm) {
 }
 
 std::vector<uint8_t> EncodeRangesMm(const std::vector<uint32_t>& ranges_mm) {
+  // The sensor's own resolution: the largest quantum (1..255 mm) dividing every range, e.g. 10 mm
+  // for logs written in centimetres. Sent as the first byte.
+  uint32_t quantum = 0;
+  for (uint32_t v : ranges_mm) {
+    if (v == 0) continue;
+    uint32_t a = std::min(v, kMaxRangeMm), b = quantum;
+    while (b != 0) {
+      const uint32_t t = a % b;
+      a = b;
+      b = t;
+    }
+    quantum = a;
+    if (quantum == 1) break;
+  }
+  if (quantum == 0 || quantum > 255) quantum = 1;
   BitWriter w;
+  w.put(quantum, 8);
   RiceModel model;
   int64_t last_valid = 0;
   size_t i = 0;
   while (i < ranges_mm.size()) {
-    const uint32_t v = std::min(ranges_mm[i], kMaxRangeMm);
+    const uint32_t v = std::min(ranges_mm[i], kMaxRangeMm) / quantum;
     if (v == 0) {
       size_t run = 0;
       while (i + run < ranges_mm.size() && ranges_mm[i + run] == 0) ++run;
@@ -168,6 +184,11 @@ DecodeRangesResult DecodeRangesMm(const uint8_t* data, size_t size, int beam_cou
     return result;
   }
   BitReader r(data, size);
+  uint32_t quantum = 0;
+  if (!r.get(8, &quantum) || quantum == 0) {
+    result.error = size == 0 ? "empty" : "zero quantum";
+    return result;
+  }
   RiceModel model;
   int64_t last_valid = 0;
   result.ranges_mm.reserve(static_cast<size_t>(beam_count));
@@ -193,13 +214,13 @@ DecodeRangesResult DecodeRangesMm(const uint8_t* data, size_t size, int beam_cou
       continue;
     }
     const int64_t v = last_valid + UnZigZag(symbol - 1u);
-    if (v <= 0 || v > static_cast<int64_t>(kMaxRangeMm)) {
+    if (v <= 0 || v * quantum > static_cast<int64_t>(kMaxRangeMm)) {
       result.error = "range out of bounds at beam " + std::to_string(result.ranges_mm.size());
       return result;
     }
     model.update(symbol);
     last_valid = v;
-    result.ranges_mm.push_back(static_cast<uint32_t>(v));
+    result.ranges_mm.push_back(static_cast<uint32_t>(v * quantum));
   }
   if (r.bytesConsumed() != size) {
     result.error = std::to_string(size - r.bytesConsumed()) + " trailing bytes";

@@ -21,13 +21,15 @@ int main(int argc, char** argv) {
       "tsdslam-server: multi-robot TSD SLAM over Cyclone DDS.\n"
       "Robots join by announcing themselves (tsdslam-robot, or the tsdslam::client library) or\n"
       "from the config's `robots` list. On SIGINT/SIGTERM (or after --duration) it writes\n"
-      "OUTPUT_DIR/map.pgm, map.yaml, map.png and OUTPUT_DIR/NAME.tum per robot.\n"
+      "OUTPUT_DIR/map.pgm, map.yaml, map.png, OUTPUT_DIR/NAME.tum per robot and a snapshot\n"
+      "(also every server.snapshot_interval_s) that --resume DIR restores after a crash.\n"
       "Set CYCLONEDDS_URI or --dds-config (e.g. deploy/lan.xml) to choose the network."};
   std::string config_path, dds_config, profile, output_dir, log_level = "info";
   std::vector<std::string> robots;
   int domain = -1;
   double duration_s = 0.0;
   bool dump_config = false;
+  std::string resume_dir;
   app.add_option("--config", config_path, "YAML settings (see deploy/server.yaml)")->check(CLI::ExistingFile);
   app.add_option("--dds-config", dds_config, "Cyclone DDS XML file (overrides server.dds_config_path)")
       ->check(CLI::ExistingFile);
@@ -37,6 +39,8 @@ int main(int argc, char** argv) {
   app.add_option("--robot", robots, "add a robot NAME or NAME:x,y,theta (repeatable)");
   app.add_option("--duration", duration_s, "stop after this many seconds (0: run until a signal)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  app.add_option("--resume", resume_dir, "restore the snapshot in DIR (map, robots, trajectories) before starting")
+      ->check(CLI::ExistingDirectory);
   app.add_flag("--dump-config", dump_config, "print the effective settings as YAML and exit");
   CLI11_PARSE(app, argc, argv);
 
@@ -74,6 +78,14 @@ int main(int argc, char** argv) {
 
   try {
     server::Server server(config);
+    if (!resume_dir.empty()) {
+      try {
+        server.restore(server::ReadSnapshot(resume_dir));
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "tsdslam-server: cannot resume: %s\n", e.what());
+        return 3;
+      }
+    }
     server.start();
     if (duration_s > 0.0) {
       timespec timeout{static_cast<time_t>(duration_s),
@@ -86,6 +98,7 @@ int main(int argc, char** argv) {
       spdlog::info("signal {}: shutting down", sig);
     }
     server.shutdown();
+    server.writeSnapshot();
     server.saveOutputs(config.output_dir);
     const server::ServerStats stats = server.stats();
     for (const auto& r : stats.robots) {

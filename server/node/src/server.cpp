@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <functional>
 #include <shared_mutex>
 #include <sstream>
@@ -158,6 +159,10 @@ struct Server::Robot {
   int accepted_in_row = 0;
   uint64_t scans_seen = 0;
   std::optional<slam::Pose2> last_odom;  // for dead reckoning while SLAM is off
+  std::optional<slam::Pose2> resume_odom;  // odometry at the snapshot this robot was restored from
+
+  // Guarded by mutex (written by the localize thread).
+  std::optional<slam::Pose2> last_scan_odom;
 
   dds::Entity publisher;
   std::unique_ptr<dds::Writer<tsdslam_wire_RobotPose>> pose_writer;
@@ -174,7 +179,23 @@ void Server::start() {
   if (running_) return;
   dds_ = std::make_unique<Dds>(config_);
   running_ = true;
-  for (const RobotConfig& r : config_.robots) addRobot(r, false);
+  for (const RobotConfig& r : config_.robots) {
+    bool restored = false;
+    for (const RobotSnapshotState& rs : restored_robots_) restored |= rs.name == r.name;
+    if (!restored) addRobot(r, false);
+  }
+  for (const RobotSnapshotState& rs : restored_robots_) {
+    RobotConfig rc;
+    rc.name = rs.name;
+    rc.T_map_sensor_start = rs.T_map_sensor;
+    rc.footprint_half_size_m = rs.footprint_half_size_m;
+    rc.slam_enabled = rs.slam_enabled;
+    Robot* robot = addRobot(rc, false);
+    std::lock_guard<std::mutex> lock(robot->mutex);
+    robot->trajectory = rs.trajectory;
+    robot->resume_odom = rs.T_odom_sensor_last;
+    robot->last_scan_odom = rs.T_odom_sensor_last;
+  }
   receive_thread_ = std::thread([this] { receiveLoop(); });
   mapping_thread_ = std::thread([this] { mappingLoop(); });
   grid_thread_ = std::thread([this] { gridLoop(); });
@@ -415,6 +436,14 @@ void Server::localizeLoop(Robot* robot) {
       robot->pending.reset();
       robot->busy = true;
       slam_enabled = robot->slam_enabled;
+      if (robot->resume_odom && item.scan.T_odom_sensor) {
+        // Restored from a snapshot: bridge the downtime with odometry.
+        const slam::Pose2 predicted =
+            robot->T_map_sensor * slam::Between(*robot->resume_odom, *item.scan.T_odom_sensor);
+        robot->localizer = std::make_unique<slam::Localizer>(lc, predicted);
+        robot->T_map_sensor = predicted;
+        robot->resume_odom.reset();
+      }
       if (robot->pose_override) {
         robot->localizer = std::make_unique<slam::Localizer>(lc, *robot->pose_override);
         robot->T_map_sensor = *robot->pose_override;
@@ -535,6 +564,7 @@ void Server::localizeLoop(Robot* robot) {
     if (registration_failed) robot->counters.registration_failures++;
     robot->counters.last_latency_ms = static_cast<float>(SecondsSince(item.received) * 1e3);
     robot->trajectory.push_back({item.scan.stamp_s, pose});
+    if (item.scan.T_odom_sensor) robot->last_scan_odom = item.scan.T_odom_sensor;
     robot->busy = false;
   }
 }
@@ -592,11 +622,14 @@ void Server::gridLoop() {
   const auto status_period = std::chrono::duration<double>(1.0 / config_.status_rate_hz);
   auto next_map = Clock::now() + std::chrono::duration_cast<Clock::duration>(map_period);
   auto next_status = Clock::now();
+  const bool periodic_snapshots = config_.snapshot_interval_s > 0.0;
+  const auto snapshot_period = std::chrono::duration<double>(periodic_snapshots ? config_.snapshot_interval_s : 1e9);
+  auto next_snapshot = Clock::now() + std::chrono::duration_cast<Clock::duration>(snapshot_period);
   while (running_) {
     std::vector<std::string> saves;
     {
       std::unique_lock<std::mutex> lock(grid_wake_mutex_);
-      grid_wake_cv_.wait_until(lock, std::min(next_map, next_status), [&] {
+      grid_wake_cv_.wait_until(lock, std::min({next_map, next_status, next_snapshot}), [&] {
         std::lock_guard<std::mutex> save_lock(save_mutex_);
         return !running_ || !save_requests_.empty();
       });
@@ -617,6 +650,14 @@ void Server::gridLoop() {
     if (now >= next_status) {
       publishStatus();
       next_status = now + std::chrono::duration_cast<Clock::duration>(status_period);
+    }
+    if (periodic_snapshots && now >= next_snapshot) {
+      try {
+        writeSnapshot();
+      } catch (const std::exception& e) {
+        spdlog::error("snapshot failed: {}", e.what());
+      }
+      next_snapshot = Clock::now() + std::chrono::duration_cast<Clock::duration>(snapshot_period);
     }
     if (now >= next_map) {
       publishMap();
@@ -730,13 +771,54 @@ bool Server::waitUntilIdle(double timeout_s) {
   return false;
 }
 
-ServerStats Server::stats() const {
+void Server::restore(const Snapshot& snapshot) {
+  if (running_) throw std::logic_error("restore() must come before start()");
+  slam::TsdGrid grid(config_.slam.grid);
+  RestoreGrid(snapshot, &grid);
+  for (const RobotSnapshotState& r : snapshot.robots) {
+    if (auto why = dds::ValidateRobotName(r.name); !why.empty()) throw std::runtime_error("snapshot: " + why);
+  }
+  {
+    std::unique_lock<WriterPreferringSharedMutex> lock(grid_mutex_);
+    grid_ = std::move(grid);
+  }
+  restored_robots_ = snapshot.robots;
+  // The map exists already: every robot localizes in it before it integrates.
+  if (!grid_.empty()) map_seed_time_ns_ = 1;
+  spdlog::info("restored a snapshot: {} partitions, {} robots", snapshot.partitions.size(),
+               snapshot.robots.size());
+}
+
+std::string Server::writeSnapshot() {
+  std::lock_guard<std::mutex> writer(snapshot_mutex_);
+  Snapshot snapshot;
+  {
+    std::shared_lock<WriterPreferringSharedMutex> lock(grid_mutex_);
+    CopyGrid(grid_, &snapshot);
+  }
+  {
+    std::lock_guard<std::mutex> lock(robots_mutex_);
+    for (const auto& r : robots_) {
+      std::lock_guard<std::mutex> robot_lock(r->mutex);
+      snapshot.robots.push_back({r->config.name, r->T_map_sensor, r->config.footprint_half_size_m,
+                                 r->slam_enabled, r->last_scan_odom, r->trajectory});
+    }
+  }
+  const std::string dir = config_.snapshot_dir.empty() ? config_.output_dir : config_.snapshot_dir;
+  const auto t0 = Clock::now();
+  const size_t bytes = WriteSnapshot(dir, snapshot);
+  spdlog::debug("snapshot: {:.1f} MiB in {:.0f} ms", bytes / 1048576.0, SecondsSince(t0) * 1e3);
+  return dir + "/" + kSnapshotFileName;
+}
+
+ServerStats Server::stats(bool with_trajectories) const {
   ServerStats s;
   {
     std::lock_guard<std::mutex> lock(robots_mutex_);
     for (const auto& r : robots_) {
       std::lock_guard<std::mutex> robot_lock(r->mutex);
-      s.robots.push_back({r->config.name, r->state, r->T_map_sensor, r->counters, r->trajectory});
+      s.robots.push_back({r->config.name, r->state, r->T_map_sensor, r->counters,
+                          with_trajectories ? r->trajectory : common::Trajectory{}});
     }
   }
   {
@@ -758,7 +840,7 @@ slam::OccupancyGrid Server::exportMap() const {
 std::vector<std::string> Server::saveOutputs(const std::string& directory) {
   std::filesystem::create_directories(directory);
   const slam::OccupancyGrid occupancy = exportMap();
-  const ServerStats s = stats();
+  const ServerStats s = stats(true);
   std::vector<std::string> written;
   std::vector<common::ColoredTrajectory> drawn;
   for (size_t i = 0; i < s.robots.size(); ++i) {

@@ -53,6 +53,8 @@ void ApplyServerSection(const YAML::Node& section, ServerConfig* c) {
     else if (key == "join_min_accepted_scans") c->join_min_accepted_scans = Get<int>(v, full);
     else if (key == "max_stamp_jump_s") c->max_stamp_jump_s = Get<double>(v, full);
     else if (key == "output_dir") c->output_dir = Get<std::string>(v, full);
+    else if (key == "snapshot_interval_s") c->snapshot_interval_s = Get<double>(v, full);
+    else if (key == "snapshot_dir") c->snapshot_dir = Get<std::string>(v, full);
     else throw std::runtime_error("unknown key '" + full + "'");
   }
 }
@@ -98,6 +100,7 @@ std::string ServerConfig::validate() const {
   if (join_min_accepted_scans < 1) return "server.join_min_accepted_scans must be >= 1";
   if (!(max_stamp_jump_s > 0.0)) return "server.max_stamp_jump_s must be positive";
   if (output_dir.empty()) return "server.output_dir must not be empty";
+  if (!(snapshot_interval_s >= 0.0)) return "server.snapshot_interval_s must be >= 0";
   std::set<std::string> names;
   for (const RobotConfig& r : robots) {
     if (auto why = dds::ValidateRobotName(r.name); !why.empty()) return "robots: " + why;
@@ -170,7 +173,11 @@ std::string ServerConfigToYaml(const ServerConfig& c) {
     << "  # scans stamped this far after the robot's previous scan are rejected\n"
     << "  max_stamp_jump_s: " << c.max_stamp_jump_s << "\n"
     << "  # map.pgm/.yaml/.png and NAME.tum are written here on shutdown\n"
-    << "  output_dir: " << c.output_dir << "\n\n"
+    << "  output_dir: " << c.output_dir << "\n"
+    << "  # a snapshot (map, robots, trajectories) is written this often and at shutdown (0: only at shutdown)\n"
+    << "  snapshot_interval_s: " << c.snapshot_interval_s << "\n"
+    << "  # where snapshots go (empty: output_dir); restore with tsdslam-server --resume DIR\n"
+    << "  snapshot_dir: \"" << c.snapshot_dir << "\"\n\n"
     << "# robots known in advance: name, start_pose [x_m, y_m, theta_rad], footprint_half_size_m,\n"
     << "# slam_enabled. Others announce themselves.\n";
   if (c.robots.empty()) {

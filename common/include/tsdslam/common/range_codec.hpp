@@ -1,7 +1,8 @@
 #pragma once
 // Compact, lossless-to-1-mm encoding of laser ranges for the radio link.
 //
-// Ranges are quantized to whole millimetres (0 = no return), then each beam is predicted from the
+// Ranges are quantized to whole millimetres (0 = no return) and divided by the sensor's own
+// resolution (the largest quantum up to 255 mm dividing them all: 10 mm for logs in cm), then each beam is predicted from the
 // previous one and the difference is zig-zag mapped and written with an adaptive Rice code (the
 // Rice parameter follows a running mean of recent residuals). Runs of no-return beams cost a few
 // bits. A 1081-beam indoor scan takes about 1 kB instead of 4.3 kB of float32.

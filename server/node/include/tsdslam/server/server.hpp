@@ -26,6 +26,7 @@
 #include "tsdslam/common/trajectory_io.hpp"
 #include "tsdslam/server/server_config.hpp"
 #include "tsdslam/server/shared_mutex.hpp"
+#include "tsdslam/server/snapshot.hpp"
 #include "tsdslam/slam/localizer.hpp"
 #include "tsdslam/slam/tsd_grid.hpp"
 
@@ -79,7 +80,14 @@ class Server {
   /// Writes PREFIX.pgm/.yaml/.png and PREFIX_DIR/NAME.tum of every robot; returns the files.
   std::vector<std::string> saveOutputs(const std::string& directory);
 
-  ServerStats stats() const;
+  /// Counters and poses of every robot; with_trajectories also copies their trajectories.
+  ServerStats stats(bool with_trajectories = false) const;
+  /// Restores a snapshot (map, robots, trajectories); call before start(). Restored robots
+  /// re-localize from their last pose before they integrate again. Throws std::runtime_error
+  /// when the snapshot does not fit the configured grid.
+  void restore(const Snapshot& snapshot);
+  /// Writes the snapshot file to config.snapshot_dir (or output_dir) now; returns its path.
+  std::string writeSnapshot();
   /// Occupancy of the whole map now.
   slam::OccupancyGrid exportMap() const;
 
@@ -125,6 +133,8 @@ class Server {
   std::mutex save_mutex_;
   std::vector<std::string> save_requests_;
 
+  std::vector<RobotSnapshotState> restored_robots_;
+  std::mutex snapshot_mutex_;  // one snapshot writer at a time
   std::thread receive_thread_;
   std::thread mapping_thread_;
   std::thread grid_thread_;

@@ -51,6 +51,11 @@ struct ServerConfig {
   double max_stamp_jump_s = 60.0;
   /// Where the map (map.pgm, map.yaml, map.png) and trajectories (NAME.tum) go on shutdown.
   std::string output_dir = "tsdslam-out";
+  /// A snapshot (map, robots, trajectories) is written this often and at shutdown (0: only at
+  /// shutdown); tsdslam-server --resume DIR restores it.
+  double snapshot_interval_s = 10.0;
+  /// Where snapshots go; empty: output_dir.
+  std::string snapshot_dir;
   std::vector<RobotConfig> robots;
   slam::SlamConfig slam;
 

@@ -1,0 +1,29 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- radio: a slow shared link (hundreds of kbit/s, some loss). Pair with link_profile: radio.
+     - MaxMessageSize 1400 B / FragmentSize 1300 B: every datagram fits one radio frame and IP never
+       fragments (an IP fragment lost loses the whole datagram); a compact scan fits one datagram.
+     - Multicast only for participant discovery (SPDP): data goes unicast, so a robot's radio never
+       carries samples meant for others (poses travel in per-robot partitions).
+     - Peers: set TSDSLAM_PEER to the base station's address so discovery works where multicast
+       does not cross the radio.
+     - MaxRexmit bounds a retransmit burst so repairs never flood the radio queue.
+     Pick it for links from about 128 kbit/s to a few Mbit/s with up to ~10 % loss. -->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain id="any">
+    <General>
+      <Interfaces><NetworkInterface autodetermine="true" priority="default"/></Interfaces>
+      <AllowMulticast>spdp</AllowMulticast>
+      <MaxMessageSize>1400B</MaxMessageSize>
+      <FragmentSize>1300B</FragmentSize>
+    </General>
+    <Discovery>
+      <Tag>${TSDSLAM_DDS_TAG:-tsdslam}</Tag>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>
+      <Peers><Peer Address="${TSDSLAM_PEER:-127.0.0.1}"/></Peers>
+    </Discovery>
+    <Internal>
+      <BurstSize><MaxRexmit>8kB</MaxRexmit></BurstSize>
+    </Internal>
+  </Domain>
+</CycloneDDS>

@@ -1,0 +1,64 @@
+#pragma once
+// Server snapshots: the TSD grid's partitions, each robot's state and trajectory, in one binary
+// file written atomically (temporary file, fsync, rename, fsync of the directory) and closed by a
+// CRC-32 of everything before it. Reading checks size, magic, version and checksum before it
+// parses anything, and parses into a fresh value: a truncated or corrupt file is refused with a
+// clear message and never half-loaded.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tsdslam/common/trajectory_io.hpp"
+#include "tsdslam/slam/pose2.hpp"
+#include "tsdslam/slam/tsd_grid.hpp"
+
+namespace tsdslam::server {
+
+struct RobotSnapshotState {
+  std::string name;
+  slam::Pose2 T_map_sensor;
+  double footprint_half_size_m = 0.3;
+  bool slam_enabled = true;
+  /// Odometry of the robot's last scan: after a restore, the next scan's odometry bridges the
+  /// downtime (the robot moved on while the server was away).
+  std::optional<slam::Pose2> T_odom_sensor_last;
+  common::Trajectory trajectory;
+};
+
+struct PartitionData {
+  int px = 0, py = 0;
+  std::vector<float> tsd_m, weight;
+};
+
+struct Snapshot {
+  double cell_size_m = 0.025;
+  int partition_cells = 32;
+  std::vector<PartitionData> partitions;
+  std::vector<RobotSnapshotState> robots;
+};
+
+/// The file name inside a snapshot directory.
+inline const char* kSnapshotFileName = "snapshot.tsdsnap";
+
+/// Copies the grid's partitions into a snapshot (call with the grid at least read-locked).
+void CopyGrid(const slam::TsdGrid& grid, Snapshot* snapshot);
+/// Fills an empty grid with the snapshot's partitions; throws std::runtime_error when the cell
+/// size or partition size differ from the grid's config.
+void RestoreGrid(const Snapshot& snapshot, slam::TsdGrid* grid);
+
+/// Serializes (with the checksum) and writes DIR/snapshot.tsdsnap atomically; returns its size.
+/// Throws std::runtime_error naming the path on I/O failure.
+size_t WriteSnapshot(const std::string& directory, const Snapshot& snapshot);
+/// The bytes WriteSnapshot writes.
+std::vector<uint8_t> SerializeSnapshot(const Snapshot& snapshot);
+
+/// Reads DIR/snapshot.tsdsnap (or the file itself when a file path is given). Throws
+/// std::runtime_error with the reason (missing, truncated, bad magic, version, checksum, or
+/// inconsistent content) and loads nothing in that case.
+Snapshot ReadSnapshot(const std::string& path);
+/// Parses serialized bytes with the same checks.
+Snapshot ParseSnapshot(const uint8_t* data, size_t size);
+
+}  // namespace tsdslam::server

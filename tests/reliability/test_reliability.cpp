@@ -1,0 +1,66 @@
+// Faults: the server killed with SIGKILL mid-run and restarted with --resume continues the map and
+// the poses, losing at most about one snapshot interval; corrupt and truncated snapshots are
+// refused.
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "tsdslam/common/evaluation.hpp"
+#include "tsdslam/common/trajectory_io.hpp"
+
+namespace tsdslam {
+namespace {
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(Reliability, ServerKilledAndResumedContinuesMapAndPoses) {
+  const std::string out = ::testing::TempDir() + "/tsdslam-crash-" + std::to_string(getpid());
+  std::filesystem::remove_all(out);
+  const std::string command = std::string(TSDSLAM_SOURCE_DIR) + "/tests/reliability/crash_resume.sh " +
+                              TSDSLAM_BIN_DIR + " " + TSDSLAM_SOURCE_DIR + " " + out + " > " + out +
+                              ".log 2>&1";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << ReadText(out + ".log");
+
+  // Resumed: the server restored the map and the robot.
+  const std::string log2 = ReadText(out + "/server2.log");
+  EXPECT_NE(log2.find("restored a snapshot"), std::string::npos) << log2;
+
+  // The server's trajectory runs across the crash; the hole is the downtime plus at most one
+  // snapshot interval (2 s) of lost work.
+  const common::Trajectory server = common::ReadTum(out + "/r1.tum");
+  ASSERT_GT(server.size(), 500u);
+  double largest_gap_s = 0.0;
+  for (size_t i = 1; i < server.size(); ++i) {
+    largest_gap_s = std::max(largest_gap_s, server[i].stamp_s - server[i - 1].stamp_s);
+  }
+  EXPECT_LT(largest_gap_s, 2.0 + 2.5) << "work lost beyond one snapshot interval";
+  EXPECT_GT(server.back().stamp_s, 35.0);  // poses continued to the end of the run
+
+  // Poses stayed accurate after the restart.
+  const common::Trajectory truth = common::ReadTum(out + "/r1.gt.tum");
+  const common::AteResult ate = common::AbsoluteTrajectoryError(server, truth, false, 0.01);
+  EXPECT_GT(ate.matched, 500);
+  EXPECT_LE(ate.rmse_m, 0.05);
+
+  // Corrupt and truncated snapshots are refused with a clear message (exit code 3).
+  const std::string statuses = ReadText(out + "/corrupt.status");
+  EXPECT_NE(statuses.find("corrupt_exit=3"), std::string::npos) << statuses;
+  EXPECT_NE(statuses.find("truncated_exit=3"), std::string::npos) << statuses;
+  EXPECT_NE(ReadText(out + "/corrupt.log").find("checksum"), std::string::npos);
+  EXPECT_NE(ReadText(out + "/truncated.log").find("truncated"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace tsdslam
