@@ -33,6 +33,10 @@ localizer:
   integrate_min_rotation_rad: 0.03
   # pre-align every scan with the correlative search before ICP
   use_correlative: true
+  # with odometry, ICP from the prediction first and the correlative search only when that fails (faster, less accurate on intel)
+  icp_first: false
+  # with icp_first, also search when ICP matched less than this fraction of the points
+  icp_first_min_inlier_ratio: 0.7
   # correlative window half-width without odometry
   no_odometry_window_translation_m: 0.8
   # correlative window half-angle without odometry
@@ -65,6 +69,10 @@ registration:
   prior_sigma_translation_m: 0.05
   # uncertainty of the odometry heading
   prior_sigma_rotation_rad: 0.03
+  # a translation direction seen by less point information than this many facing matches keeps the guess (0: off)
+  degenerate_min_points: 0
+  # how firmly the guess is kept along such a degenerate direction
+  degenerate_sigma_m: 0.005
   # a registration with fewer inliers is judged failed (not integrated)
   min_inliers: 20
   # ... or with a smaller fraction of the scan matched

@@ -16,9 +16,14 @@ struct LogRun {
   int failed = 0;
 };
 
-LogRun RunLog(const std::string& name, bool use_odometry) {
+/// Runs the default settings over a log whose whole frame (the odometry and so the start pose)
+/// is moved by T_shift, which leaves every relation unchanged.
+LogRun RunLog(const std::string& name, bool use_odometry, const slam::Pose2& T_shift = {}) {
   const std::string dir = TSDSLAM_DATASETS_DIR;
-  const common::CarmenLog log = common::ReadCarmenLog(dir + "/" + name + ".clf");
+  common::CarmenLog log = common::ReadCarmenLog(dir + "/" + name + ".clf");
+  for (auto& scan : log.scans) {
+    if (scan.T_odom_sensor) scan.T_odom_sensor = T_shift * *scan.T_odom_sensor;
+  }
   slam::SlamConfig config;
   config.localizer.use_odometry = use_odometry;
   slam::SequentialSlam slam_system(config);
@@ -40,6 +45,20 @@ TEST(Accuracy, IntelWithOdometry) {
   EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
   EXPECT_LT(run.errors.translation_mean_m, 0.10);
   EXPECT_LT(run.errors.rotation_mean_deg, 1.0);
+}
+
+// The same log with its frame moved by a few millimetres and a fraction of a degree must score
+// about the same: the result must not hinge on where the map's cells happen to fall.
+TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
+  const LogRun base = RunLog("intel", true);
+  for (const slam::Pose2& shift : {slam::Pose2{0.003, -0.002, 0.002}, slam::Pose2{-0.004, 0.005, -0.004}}) {
+    const LogRun run = RunLog("intel", true, shift);
+    RecordProperty("shifted_translation_mean_m", std::to_string(run.errors.translation_mean_m));
+    EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
+    EXPECT_LT(run.errors.translation_mean_m, 0.09);
+    EXPECT_NEAR(run.errors.translation_mean_m, base.errors.translation_mean_m, 0.03);
+    EXPECT_LT(run.errors.rotation_mean_deg, 1.0);
+  }
 }
 
 }  // namespace

@@ -54,6 +54,17 @@ std::optional<SimulatedScan> RobotSimulator::next() {
   out.scan = SimulateScan(WorldAt(scenario_, t_s, robot_), out.T_world_sensor, config().lidar,
                           lidar_rng_, t_s);
   out.scan.T_odom_sensor = odometry_.update(out.T_world_sensor);
+  const TiltFault& fault = config().tilt_fault;
+  if (fault.activeAt(t_s)) {
+    const double down = std::sin(fault.tilt_rad);
+    for (int i = 0; i < out.scan.geometry.beam_count; ++i) {
+      const double c = std::cos(out.scan.geometry.angleOf(i));
+      if (c <= 1e-3) continue;  // beams pointing sideways or up miss the floor
+      const float floor_m = static_cast<float>(fault.height_m / (down * c));
+      float& r = out.scan.ranges_m[static_cast<size_t>(i)];
+      if (floor_m < out.scan.geometry.range_max_m && !(r < floor_m)) r = floor_m;
+    }
+  }
   return out;
 }
 

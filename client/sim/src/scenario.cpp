@@ -165,6 +165,14 @@ RobotConfig ReadRobot(MapReader& reader, size_t index) {
     MapReader odometry(file, reader.require("odometry"), reader.keyPath("odometry"));
     ReadOdometry(odometry, robot.odometry);
   }
+  if (reader.has("tilt_fault")) {
+    MapReader fault(file, reader.require("tilt_fault"), reader.keyPath("tilt_fault"));
+    robot.tilt_fault.start_s = NonNegative(fault, "start_s", 0.0);
+    robot.tilt_fault.end_s = NonNegative(fault, "end_s", 1e9);
+    robot.tilt_fault.tilt_rad = Positive(fault, "tilt_deg", 10.0) * kDeg;
+    robot.tilt_fault.height_m = Positive(fault, "height_m", 0.3);
+    fault.finish();
+  }
   reader.finish();
   return robot;
 }

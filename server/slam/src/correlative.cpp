@@ -22,7 +22,9 @@ namespace {
 // distance d to the nearest model point (cut off at 3 sigma).
 class LikelihoodField {
  public:
-  LikelihoodField(const VirtualScan& model, double resolution_m, double margin_m)
+  // The field covers the model's hits plus margin_m on every side, and at least min_margin_m
+  // (added as whole cells, so the cell boundaries stay where margin_m puts them).
+  LikelihoodField(const VirtualScan& model, double resolution_m, double margin_m, double min_margin_m)
       : inv_res_(1.0 / resolution_m) {
     Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
     for (const auto& h : model.hits) {
@@ -30,8 +32,9 @@ class LikelihoodField {
       lo = lo.cwiseMin(h.point_map);
       hi = hi.cwiseMax(h.point_map);
     }
-    lo.array() -= margin_m;
-    hi.array() += margin_m;
+    const double padding_m = std::ceil(std::max(0.0, min_margin_m - margin_m) * inv_res_) * resolution_m;
+    lo.array() -= margin_m + padding_m;
+    hi.array() += margin_m + padding_m;
     origin_ = lo;
     width_ = static_cast<int>(std::ceil((hi.x() - lo.x()) * inv_res_)) + 1;
     height_ = static_cast<int>(std::ceil((hi.y() - lo.y()) * inv_res_)) + 1;
@@ -59,11 +62,13 @@ class LikelihoodField {
     }
   }
 
-  float at(double x_map, double y_map) const {
-    const int x = static_cast<int>(std::floor((x_map - origin_.x()) * inv_res_));
-    const int y = static_cast<int>(std::floor((y_map - origin_.y()) * inv_res_));
-    if (x < 0 || y < 0 || x >= width_ || y >= height_) return 0.0f;
-    return values_[static_cast<size_t>(y) * width_ + x];
+  int width() const { return width_; }
+  int height() const { return height_; }
+  const float* values() const { return values_.data(); }
+  /// Cell coordinates of a point (may lie outside the field).
+  void cellOf(double x_map, double y_map, int* cx, int* cy) const {
+    *cx = static_cast<int>(std::floor((x_map - origin_.x()) * inv_res_));
+    *cy = static_cast<int>(std::floor((y_map - origin_.y()) * inv_res_));
   }
 
  private:
@@ -79,29 +84,41 @@ struct Candidate {
 };
 
 // Scores every pose on a (translation, rotation) grid around center; returns the best ones.
+// The translation step equals the field's resolution, so a translation is a whole-cell offset
+// and scoring a pose is one table read per point (Olson's lookup-table matcher).
 std::vector<Candidate> Search(const LikelihoodField& field, const std::vector<Eigen::Vector2d>& pts,
                               const Pose2& center, const Pose2& guess, double half_t, double half_r,
                               double step_t, double step_r, int keep, const CorrelativeConfig& cfg) {
   const int nt = static_cast<int>(std::round(half_t / step_t));
   const int nr = static_cast<int>(std::round(half_r / step_r));
+  const int w = field.width(), h = field.height();
+  const float* values = field.values();
   std::vector<Candidate> best;
-  std::vector<Eigen::Vector2d> rotated(pts.size());
+  std::vector<int> base;  // per point: index of its cell at the window's corner offset (-nt, -nt)
+  base.reserve(pts.size());
   const double inv_n = 1.0 / static_cast<double>(pts.size());
   const double prior_t = cfg.prior_weight / (cfg.prior_sigma_translation_m * cfg.prior_sigma_translation_m);
   const double prior_r = cfg.prior_weight / (cfg.prior_sigma_rotation_rad * cfg.prior_sigma_rotation_rad);
   for (int ir = -nr; ir <= nr; ++ir) {
     const double theta = center.theta + ir * step_r;
     const double c = std::cos(theta), s = std::sin(theta);
-    for (size_t i = 0; i < pts.size(); ++i) {
-      rotated[i] = {c * pts[i].x() - s * pts[i].y(), s * pts[i].x() + c * pts[i].y()};
+    base.clear();
+    for (const auto& p : pts) {
+      int cx, cy;
+      field.cellOf(c * p.x() - s * p.y() + center.x, s * p.x() + c * p.y() + center.y, &cx, &cy);
+      // A point whose window leaves the field is farther than the kernel from every model point
+      // at every offset (the field's margin covers twice the reach): it scores 0 throughout.
+      if (cx - nt < 0 || cy - nt < 0 || cx + nt >= w || cy + nt >= h) continue;
+      base.push_back((cy - nt) * w + (cx - nt));
     }
     const double dtheta = WrapAngle(theta - guess.theta);
-    for (int iy = -nt; iy <= nt; ++iy) {
-      const double ty = center.y + iy * step_t;
-      for (int ix = -nt; ix <= nt; ++ix) {
-        const double tx = center.x + ix * step_t;
-        double sum = 0.0;
-        for (const auto& p : rotated) sum += field.at(p.x() + tx, p.y() + ty);
+    for (int iy = 0; iy <= 2 * nt; ++iy) {
+      const double ty = center.y + (iy - nt) * step_t;
+      for (int ix = 0; ix <= 2 * nt; ++ix) {
+        const double tx = center.x + (ix - nt) * step_t;
+        const int offset = iy * w + ix;
+        float sum = 0.0f;
+        for (const int b : base) sum += values[b + offset];
         const double ddx = tx - guess.x, ddy = ty - guess.y;
         const double score = sum * inv_n - prior_t * (ddx * ddx + ddy * ddy) - prior_r * dtheta * dtheta;
         if (static_cast<int>(best.size()) < keep || score > best.back().score) {
@@ -130,8 +147,13 @@ CorrelativeResult MatchCorrelative(const std::vector<Eigen::Vector2d>& points_se
   for (size_t i = 0; i < points_sensor.size(); i += stride) pts.push_back(points_sensor[i]);
   result.points = static_cast<int>(pts.size());
 
-  const LikelihoodField coarse(model, config.coarse_step_m, config.window_translation_m + 3 * config.coarse_step_m);
-  const LikelihoodField fine(model, config.fine_step_m, config.window_translation_m + 3 * config.coarse_step_m);
+  // Margins: twice a search's half-width plus the kernel, so that a point whose window leaves
+  // the field is known to score 0 there (see Search).
+  const double margin_m = config.window_translation_m + 3.0 * config.coarse_step_m;
+  const LikelihoodField coarse(model, config.coarse_step_m, margin_m,
+                               2.0 * config.window_translation_m + 4.0 * config.coarse_step_m);
+  const LikelihoodField fine(model, config.fine_step_m, margin_m,
+                             2.0 * config.coarse_step_m + 4.0 * config.fine_step_m);
   const std::vector<Candidate> coarse_best =
       Search(coarse, pts, T_map_sensor_guess, T_map_sensor_guess, config.window_translation_m,
              config.window_rotation_rad, config.coarse_step_m, config.coarse_step_rad,

@@ -14,6 +14,7 @@ std::string LocalizerConfig::validate() const {
   else if (!(model_fov_margin_rad >= 0.0)) why << "model_fov_margin_rad must be >= 0";
   else if (!(model_max_increment_rad > 0.0)) why << "model_max_increment_rad must be positive";
   else if (!(raycast.max_range_m > 0.0)) why << "raycast.max_range_m must be positive";
+  else if (!(icp_first_min_inlier_ratio >= 0.0 && icp_first_min_inlier_ratio <= 1.0)) why << "icp_first_min_inlier_ratio outside [0, 1]";
   return why.str();
 }
 
@@ -56,6 +57,7 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
   }
   result.T_map_sensor_guess = guess;
   result.T_map_sensor = guess;
+  result.prealignment.T_map_sensor = guess;
 
   if (grid.empty()) {
     result.seeded = true;
@@ -66,14 +68,23 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
 
   const std::vector<Eigen::Vector2d> points = ScanToPoints(scan, config_.match_max_range_m);
   const VirtualScan model = Raycast(grid, guess, modelGeometry(scan.geometry), config_.raycast);
-  Pose2 start = guess;
   RegistrationConfig rc = config_.registration;
   const bool predicted = have_odometry && predicted_from_odometry;
   if (!predicted) {
     rc.prior_sigma_translation_m = config_.no_odometry_sigma_translation_m;
     rc.prior_sigma_rotation_rad = config_.no_odometry_sigma_rotation_rad;
   }
-  if (config_.use_correlative) {
+  // With odometry the prediction is usually inside ICP's basin: register from it first and
+  // search only when that does not hold up.
+  bool search = config_.use_correlative;
+  bool registered = false;
+  if (predicted && search && config_.icp_first) {
+    result.registration = RegisterPointToLine(points, model, guess, rc);
+    registered = true;
+    search = !result.registration.accepted ||
+             result.registration.inlier_ratio < config_.icp_first_min_inlier_ratio;
+  }
+  if (search) {
     CorrelativeConfig cc = config_.correlative;
     if (!predicted) {
       cc.window_translation_m = config_.no_odometry_window_translation_m;
@@ -82,9 +93,15 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
       cc.prior_sigma_rotation_rad = config_.no_odometry_sigma_rotation_rad;
     }
     result.prealignment = MatchCorrelative(points, model, guess, cc);
-    start = result.prealignment.T_map_sensor;
+    const Registration searched = RegisterPointToLine(points, model, result.prealignment.T_map_sensor, rc);
+    // After icp_first, keep the first registration when the searched one is no better.
+    if (!registered || !result.registration.accepted ||
+        (searched.accepted && searched.inliers > result.registration.inliers)) {
+      result.registration = searched;
+    }
+  } else if (!registered) {
+    result.registration = RegisterPointToLine(points, model, guess, rc);
   }
-  result.registration = RegisterPointToLine(points, model, start, rc);
   if (result.registration.accepted) {
     result.T_map_sensor = result.registration.T_map_sensor;
   }

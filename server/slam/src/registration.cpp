@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "tsdslam/slam/fast_math.hpp"
 
@@ -18,6 +19,7 @@ std::string RegistrationConfig::validate() const {
   else if (!(cauchy_scale_m > 0.0)) why << "cauchy_scale_m must be positive";
   else if (!(prior_sigma_translation_m > 0.0 && prior_sigma_rotation_rad > 0.0 && point_sigma_m > 0.0)) why << "sigmas must be positive";
   else if (!(min_inlier_ratio >= 0.0 && min_inlier_ratio <= 1.0)) why << "min_inlier_ratio outside [0, 1]";
+  else if (!(degenerate_min_points >= 0.0 && degenerate_sigma_m > 0.0)) why << "degenerate_min_points must be >= 0 and degenerate_sigma_m positive";
   return why.str();
 }
 
@@ -98,6 +100,7 @@ Registration RegisterPointToLine(const std::vector<Eigen::Vector2d>& points_sens
   double sum_w = 0.0, sum_wr2 = 0.0;
   int inliers = 0;
   bool converged = false;
+  bool degenerate = false;
   int iteration = 0;
   for (; iteration < config.max_iterations; ++iteration) {
     H.setZero();
@@ -132,7 +135,20 @@ Registration RegisterPointToLine(const std::vector<Eigen::Vector2d>& points_sens
                                  WrapAngle(T.theta - T_map_sensor_guess.theta));
     Eigen::Matrix3d A = H * point_info;
     A.diagonal() += prior_info;
-    const Eigen::Vector3d rhs = -(b * point_info + prior_info.cwiseProduct(offset));
+    Eigen::Vector3d rhs = -(b * point_info + prior_info.cwiseProduct(offset));
+    // Degeneracy (as in Zhang et al., ICRA 2016): along a translation direction the matches
+    // barely see, hold the guess instead of letting a few weak matches slide the pose.
+    degenerate = false;
+    if (config.degenerate_min_points > 0.0) {
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(H.topLeftCorner<2, 2>());
+      if (eig.eigenvalues()(0) < config.degenerate_min_points) {
+        const Eigen::Vector2d v = eig.eigenvectors().col(0);
+        const double k = 1.0 / (config.degenerate_sigma_m * config.degenerate_sigma_m);
+        A.topLeftCorner<2, 2>() += k * v * v.transpose();
+        rhs.head<2>() -= k * v * v.dot(offset.head<2>());
+        degenerate = true;
+      }
+    }
     const Eigen::Vector3d delta = A.ldlt().solve(rhs);
     if (!delta.allFinite()) break;
     T.x += delta.x();
@@ -150,6 +166,7 @@ Registration RegisterPointToLine(const std::vector<Eigen::Vector2d>& points_sens
   }
   result.iterations = iteration;
   result.converged = converged;
+  result.degenerate = degenerate;
   result.inliers = inliers;
   result.inlier_ratio = static_cast<double>(inliers) / static_cast<double>(points_sensor.size());
   result.rms_m = sum_w > 0 ? std::sqrt(sum_wr2 / sum_w) : 0.0;

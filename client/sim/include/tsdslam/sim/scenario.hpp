@@ -46,6 +46,17 @@
 
 namespace tsdslam::sim {
 
+/// A LIDAR tilted down (a robot tipping over, a loose mount; the paper's Section 6.2): from
+/// start_s to end_s its scan plane pitches down by tilt_rad, so beams pointing forward hit the
+/// floor at height_m / (sin(tilt) cos(bearing)) before any wall.
+struct TiltFault {
+  double start_s = 0.0;
+  double end_s = 0.0;  // <= start_s: no fault
+  double tilt_rad = 0.0;
+  double height_m = 0.3;
+  bool activeAt(double t_s) const { return end_s > start_s && t_s >= start_s && t_s < end_s; }
+};
+
 /// One robot of a scenario. The LIDAR sits at the robot's centre (T_robot_sensor = identity).
 struct RobotConfig {
   std::string name;
@@ -63,6 +74,8 @@ struct RobotConfig {
   PathEnd at_end = PathEnd::kStop;
   MotionLimits motion;
   OdometryNoise odometry;
+  /// Optional fault of the LIDAR (YAML: tilt_fault: {start_s, end_s, tilt_deg, height_m}).
+  TiltFault tilt_fault;
 };
 
 /// A loaded scenario: the world, the robots and their planned paths (paths[i] is robots[i]'s).

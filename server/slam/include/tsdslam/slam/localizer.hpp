@@ -21,6 +21,12 @@ struct LocalizerConfig {
   /// Pre-alignment before ICP; its window when the scan brings odometry.
   CorrelativeConfig correlative;
   bool use_correlative = true;
+  /// With an odometry prediction: ICP from the prediction first, and the correlative search
+  /// only when that registration is judged failed or matches less than
+  /// icp_first_min_inlier_ratio of the scan's points. About 1.6x faster localization, but on
+  /// intel 0.077 m instead of 0.063 m (mean over shifted frames), so off by default.
+  bool icp_first = false;
+  double icp_first_min_inlier_ratio = 0.7;
   /// Its window without odometry (the motion since the last scan is then unknown).
   double no_odometry_window_translation_m = 0.8;
   double no_odometry_window_rotation_rad = 0.45;

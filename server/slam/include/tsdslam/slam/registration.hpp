@@ -32,6 +32,14 @@ struct RegistrationConfig {
   /// leaves open (along a featureless corridor).
   double prior_sigma_translation_m = 0.05;
   double prior_sigma_rotation_rad = 0.03;
+  /// Degenerate direction (a corridor seen end-on): when the smallest eigenvalue of the
+  /// translational point information (sum over matches of w (n.v)^2, i.e. in matched points
+  /// facing that direction) falls below this, the estimate keeps the guess along it, held by a
+  /// prior of degenerate_sigma_m, instead of sliding on a few weak matches (0: off). At 8, aces
+  /// improves from 2.3 m to 1.3 m but intel worsens from 0.063 m to 0.087 m (means over
+  /// shifted frames), so off by default.
+  double degenerate_min_points = 0.0;
+  double degenerate_sigma_m = 0.005;
   /// Judged failed below these.
   int min_inliers = 20;
   double min_inlier_ratio = 0.1;
@@ -50,6 +58,7 @@ struct Registration {
   double rms_m = 0.0;         // weighted point-to-line RMS over inliers
   /// Information matrix (x, y, theta) of the estimate: J^T W J / sigma^2.
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  bool degenerate = false;  // a translation direction was held at the guess
   std::string failure;  // why it was not accepted, empty when accepted
 };
 
