@@ -33,6 +33,12 @@ localizer:
   integrate_min_rotation_rad: 0.03
   # pre-align every scan with the correlative search before ICP
   use_correlative: true
+  # a return ending this much in front of the mapped surface on its bearing contradicts observed free space
+  contradiction_margin_m: 0.3
+  # registration guard: above this fraction of contradicting returns the scan is not trusted (pose = prediction, no integration)
+  guard_max_contradiction_ratio: 0.45
+  # after a guarded scan, integrate again only after this many clean scans in a row (0: guard off)
+  guard_resume_scans: 0
   # with odometry, ICP from the prediction first and the correlative search only when that fails (faster, less accurate on intel)
   icp_first: false
   # with icp_first, also search when ICP matched less than this fraction of the points

@@ -1,4 +1,4 @@
-# The demo run with a fault: r2's LIDAR pitches down by 20 degrees from 15 s to 35 s (a loose
+# The demo run with a fault: r2's LIDAR pitches down by 8 degrees from 15 s to 35 s (a loose
 # mount, a robot tipping on debris; the paper's Section 6.2), so its forward beams hit the floor.
 # Everything else is deploy/worlds/demo-office.yaml.
 world: office.yaml
@@ -50,7 +50,7 @@ robots:
       - [8.0, 3.5]
       - [8.0, 6.0]
     at_end: stop
-    tilt_fault: {start_s: 15, end_s: 35, tilt_deg: 20, height_m: 0.3}   # the LIDAR pitches down
+    tilt_fault: {start_s: 15, end_s: 35, tilt_deg: 8, height_m: 0.3}   # the LIDAR pitches down
   - name: r3
     seed: 33
     start: [18.5, 6.0, 180.0]         # east end of the corridor

@@ -12,6 +12,10 @@ std::string LocalizerConfig::validate() const {
   if (!reg.empty()) why << "registration: " << reg;
   else if (!(match_max_range_m > 0.0)) why << "match_max_range_m must be positive";
   else if (!(model_fov_margin_rad >= 0.0)) why << "model_fov_margin_rad must be >= 0";
+  else if (!(contradiction_margin_m > 0.0)) why << "contradiction_margin_m must be positive";
+  else if (!(guard_max_contradiction_ratio > 0.0 && guard_max_contradiction_ratio <= 1.0))
+    why << "guard_max_contradiction_ratio must be in (0, 1]";
+  else if (guard_resume_scans < 0) why << "guard_resume_scans must be >= 0";
   else if (!(model_max_increment_rad > 0.0)) why << "model_max_increment_rad must be positive";
   else if (!(raycast.max_range_m > 0.0)) why << "raycast.max_range_m must be positive";
   else if (!(icp_first_min_inlier_ratio >= 0.0 && icp_first_min_inlier_ratio <= 1.0)) why << "icp_first_min_inlier_ratio outside [0, 1]";
@@ -41,6 +45,45 @@ ScanGeometry Localizer::modelGeometry(const ScanGeometry& sensor) const {
   }
   return g;
 }
+
+namespace {
+
+// Fraction of the scan's returns (placed at T_map_sensor) that end more than margin_m in front of
+// the surface the model (raycast from its own pose) shows on their bearing from that pose.
+// Only returns ending in cells the map has seen as clearly free (a clearly positive signed
+// distance) count: a return in unknown space is news, not a contradiction.
+double ContradictionRatio(const TsdGrid& grid, const LaserScan& scan, const Pose2& T_map_sensor,
+                          const VirtualScan& model, double margin_m) {
+  // Free cells hold a positive distance of at least a quarter of the truncation radius (the
+  // integrator scales distances by the incidence down to 0.25).
+  const float free_tsd = static_cast<float>(0.2 * grid.config().truncation_m);
+  const ScanGeometry& g = model.geometry;
+  if (model.hits.empty() || g.angle_increment_rad == 0.0) return 0.0;
+  const Pose2 T_model_sensor = Between(model.T_map_sensor, T_map_sensor);
+  const Eigen::Matrix2d R = T_model_sensor.rotation();
+  const Eigen::Vector2d t = T_model_sensor.translation();
+  int returns = 0, contradicting = 0;
+  for (int i = 0; i < scan.geometry.beam_count; ++i) {
+    if (!scan.isReturn(i)) continue;
+    const double a = scan.geometry.angleOf(i);
+    const double r = scan.ranges_m[static_cast<size_t>(i)];
+    const Eigen::Vector2d q = R * Eigen::Vector2d(r * std::cos(a), r * std::sin(a)) + t;
+    const long j = std::lround((WrapAngle(std::atan2(q.y(), q.x()) - g.angle_min_rad)) / g.angle_increment_rad);
+    if (j < 0 || j >= static_cast<long>(model.hits.size())) continue;
+    const RayHit& hit = model.hits[static_cast<size_t>(j)];
+    if (!hit.hit) continue;
+    ++returns;
+    if (q.norm() >= hit.range_m - margin_m) continue;
+    const Eigen::Vector2d p_map = T_map_sensor.rotation() * Eigen::Vector2d(r * std::cos(a), r * std::sin(a)) +
+                                  T_map_sensor.translation();
+    const CellIndex c = grid.cellOf(p_map);
+    const float d = grid.tsd(c.x, c.y);
+    if (std::isfinite(d) && d >= free_tsd) ++contradicting;
+  }
+  return returns == 0 ? 0.0 : static_cast<double>(contradicting) / returns;
+}
+
+}  // namespace
 
 LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
   LocalizeResult result;
@@ -102,12 +145,24 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
   } else if (!registered) {
     result.registration = RegisterPointToLine(points, model, guess, rc);
   }
+  result.contradiction_ratio = ContradictionRatio(
+      grid, scan, result.registration.accepted ? result.registration.T_map_sensor : guess, model,
+      config_.contradiction_margin_m);
+  if (config_.guard_resume_scans > 0) {
+    if (result.contradiction_ratio > config_.guard_max_contradiction_ratio) {
+      clean_scans_needed_ = config_.guard_resume_scans;
+      result.guarded = true;
+    } else if (clean_scans_needed_ > 0 && result.registration.accepted) {
+      --clean_scans_needed_;
+      result.guarded = true;
+    }
+  }
   if (result.registration.accepted) {
     result.T_map_sensor = result.registration.T_map_sensor;
   }
   T_map_sensor_ = result.T_map_sensor;
 
-  if (result.registration.accepted) {
+  if (result.registration.accepted && !result.guarded) {
     if (!last_integrated_) {
       result.integrate = true;
     } else {

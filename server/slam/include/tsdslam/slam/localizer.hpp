@@ -47,6 +47,16 @@ struct LocalizerConfig {
   double integrate_min_translation_m = 0.05;
   double integrate_min_rotation_rad = 0.03;
 
+  /// Registration guard (the paper's Section 6.2: a LIDAR tilted towards the floor). A return
+  /// that ends more than contradiction_margin_m in front of the surface the map predicts on its
+  /// bearing contradicts observed free space. When more than guard_max_contradiction_ratio of
+  /// the returns do, nothing is integrated until guard_resume_scans clean scans in a row (0, the
+  /// default, disables the guard: on the intel log, real clutter contradicts up to ~0.6 of a
+  /// scan's returns, so a threshold that catches a tilted LIDAR early also starves the map).
+  double contradiction_margin_m = 0.3;
+  double guard_max_contradiction_ratio = 0.45;
+  int guard_resume_scans = 0;
+
   std::string validate() const;
 };
 
@@ -57,6 +67,11 @@ struct LocalizeResult {
   CorrelativeResult prealignment;
   bool seeded = false;         // the map was empty: this scan seeds it at the start pose
   bool integrate = false;      // the caller should integrate this scan at T_map_sensor
+  /// Fraction of the returns that contradict observed free space (see the guard above).
+  double contradiction_ratio = 0.0;
+  /// The guard holds integration back (this scan contradicts the map, or too few clean scans
+  /// have followed one that did).
+  bool guarded = false;
 };
 
 class Localizer {
@@ -79,6 +94,7 @@ class Localizer {
   Pose2 T_map_sensor_;
   std::optional<Pose2> last_odom_;
   std::optional<Pose2> last_integrated_;
+  int clean_scans_needed_ = 0;  // guard: clean scans still needed before integrating again
 };
 
 }  // namespace tsdslam::slam
