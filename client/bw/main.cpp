@@ -101,21 +101,21 @@ int main(int argc, char** argv) {
   try {
     dds::Participant participant({static_cast<uint32_t>(domain), dds_config.empty() ? "" : ReadText(dds_config)});
     dds::Topic<tsdslam_wire_LaserScan> scan_topic(participant);
-    dds::Topic<tsdslam_wire_RobotPose> pose_topic(participant);
+    dds::Topic<tsdslam_wire_RobotPoses> pose_topic(participant);
     dds::Topic<tsdslam_wire_MapTile> tile_topic(participant);
     dds::Topic<tsdslam_wire_MapInfo> info_topic(participant);
     dds::Topic<tsdslam_wire_RobotStatus> status_topic(participant);
     dds::Topic<tsdslam_wire_Announce> announce_topic(participant);
     dds::Topic<tsdslam_wire_Command> command_topic(participant);
-    // Poses travel in per-robot partitions: one subscriber matching all of them.
+    // Poses, scans and announces travel in per-robot partitions: one subscriber matching all.
     dds::Entity pose_subscriber = dds::CreateSubscriber(participant, "robot/*");
     const dds_entity_t p = participant.get();
-    dds::Reader<tsdslam_wire_LaserScan> scans(p, scan_topic, ReaderQos<void>());
-    dds::Reader<tsdslam_wire_RobotPose> poses(pose_subscriber.get(), pose_topic, ReaderQos<void>());
+    dds::Reader<tsdslam_wire_LaserScan> scans(pose_subscriber.get(), scan_topic, ReaderQos<void>());
+    dds::Reader<tsdslam_wire_RobotPoses> poses(pose_subscriber.get(), pose_topic, ReaderQos<void>());
     dds::Reader<tsdslam_wire_MapTile> tiles(p, tile_topic, ReaderQos<void>());
     dds::Reader<tsdslam_wire_MapInfo> infos(p, info_topic, ReaderQos<void>());
     dds::Reader<tsdslam_wire_RobotStatus> statuses(p, status_topic, ReaderQos<void>());
-    dds::Reader<tsdslam_wire_Announce> announces(p, announce_topic, ReaderQos<void>());
+    dds::Reader<tsdslam_wire_Announce> announces(pose_subscriber.get(), announce_topic, ReaderQos<void>());
     dds::Reader<tsdslam_wire_Command> commands(p, command_topic, ReaderQos<void>());
 
     std::map<std::pair<std::string, std::string>, Flow> flows, totals;
@@ -145,11 +145,12 @@ int main(int argc, char** argv) {
       }
     };
     auto account = [&](const std::string& topic, const std::string& robot, uint32_t bytes,
-                       std::optional<uint32_t> seq) {
-      const double datagrams = std::max(1.0, std::ceil(static_cast<double>(bytes) / fragment_bytes));
+                       std::optional<uint32_t> seq, bool new_sample = true) {
+      const double datagrams =
+          new_sample ? std::max(1.0, std::ceil(static_cast<double>(bytes) / fragment_bytes)) : 0.0;
       for (auto* table : {&flows, &totals}) {
         Flow& f = (*table)[{topic, robot}];
-        f.samples++;
+        f.samples++;  // poses: one per pose, even when several share a sample
         f.payload_bytes += bytes;
         f.wire_bytes += static_cast<uint64_t>(bytes + datagrams * kDatagramOverheadBytes);
         if (seq) {
@@ -169,14 +170,19 @@ int main(int argc, char** argv) {
         scan_seen[{robot, scan->seq}] = Clock::now();
         if (scan_seen.size() > 20000) scan_seen.erase(scan_seen.begin());
       });
-      drain(poses.get(), &tsdslam_wire_RobotPose_desc, [&](void* s, uint32_t bytes) {
-        const auto* pose = static_cast<const tsdslam_wire_RobotPose*>(s);
-        const std::string robot = dds::FromBounded(pose->robot);
-        account("pose", robot, bytes, pose->scan_seq);
-        if (auto it = scan_seen.find({robot, pose->scan_seq}); it != scan_seen.end()) {
-          const double ms = std::chrono::duration<double, std::milli>(Clock::now() - it->second).count();
-          flows[{"pose", robot}].latencies_ms.push_back(ms);
-          totals[{"pose", robot}].latencies_ms.push_back(ms);
+      drain(poses.get(), &tsdslam_wire_RobotPoses_desc, [&](void* s, uint32_t bytes) {
+        const auto* poses_sample = static_cast<const tsdslam_wire_RobotPoses*>(s);
+        const std::string robot = dds::FromBounded(poses_sample->robot);
+        const uint32_t n = poses_sample->poses._length;
+        for (uint32_t k = 0; k < n; ++k) {
+          const uint32_t seq = poses_sample->poses._buffer[k].scan_seq;
+          // A sample's bytes are shared by its poses; the first carries the datagram overhead.
+          account("pose", robot, k == 0 ? bytes : 0, seq, k == 0);
+          if (auto it = scan_seen.find({robot, seq}); it != scan_seen.end()) {
+            const double ms = std::chrono::duration<double, std::milli>(Clock::now() - it->second).count();
+            flows[{"pose", robot}].latencies_ms.push_back(ms);
+            totals[{"pose", robot}].latencies_ms.push_back(ms);
+          }
         }
       });
       drain(tiles.get(), &tsdslam_wire_MapTile_desc, [&](void*, uint32_t bytes) { account("map_tile", "-", bytes, std::nullopt); });

@@ -171,9 +171,16 @@ TEST_F(ServerTest, RejectsAndCountsBadScans) {
   // A raw writer that can send anything, as a faulty or hostile robot would.
   dds::Participant participant({0, ""});
   dds::Topic<tsdslam_wire_LaserScan> topic(participant);
-  dds::Writer<tsdslam_wire_LaserScan> writer(participant.get(), topic, dds::ScanQos(dds::LinkProfile::kLan));
+  dds::Entity publisher = dds::CreatePublisher(participant, dds::RobotPartition("r1"));
+  dds::Writer<tsdslam_wire_LaserScan> writer(publisher.get(), topic, dds::ScanQos(dds::LinkProfile::kLan));
+  dds::Entity ghost_publisher = dds::CreatePublisher(participant, dds::RobotPartition("ghost"));
+  dds::Writer<tsdslam_wire_LaserScan> ghost_writer(ghost_publisher.get(), topic, dds::ScanQos(dds::LinkProfile::kLan));
+  // Writes "r1" scans from r2's partition: an impostor, rejected.
+  dds::Entity impostor_publisher = dds::CreatePublisher(participant, dds::RobotPartition("r2"));
+  dds::Writer<tsdslam_wire_LaserScan> impostor(impostor_publisher.get(), topic, dds::ScanQos(dds::LinkProfile::kLan));
   const auto deadline = Clock::now() + std::chrono::seconds(10);
-  while (writer.matchedReaders() == 0 && Clock::now() < deadline) {
+  while ((writer.matchedReaders() == 0 || ghost_writer.matchedReaders() == 0 || impostor.matchedReaders() == 0) &&
+         Clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   sim::RobotSimulator sim(scenario_, 0);
@@ -186,7 +193,7 @@ TEST_F(ServerTest, RejectsAndCountsBadScans) {
     dds::WireScan w;
     dds::ToWire(scan, robot, seq, tsdslam_wire_RANGES_COMPACT, &w);
     spoil(w.sample);
-    ASSERT_TRUE(writer.write(w.sample));
+    ASSERT_TRUE((robot == "ghost" ? ghost_writer : writer).write(w.sample));
     std::this_thread::sleep_for(std::chrono::milliseconds(30));  // best effort: no burst
   };
   const slam::LaserScan next = sim.next()->scan;
@@ -199,11 +206,17 @@ TEST_F(ServerTest, RejectsAndCountsBadScans) {
   send(next, "r1", 0, [](tsdslam_wire_LaserScan&) {});                           // replayed seq
   send(next, "r1", 1, [](tsdslam_wire_LaserScan&) {});                           // valid
   send(next, "r1", 2, [](tsdslam_wire_LaserScan& s) { s.stamp_ns -= 1000000; });  // stamp backwards
+  {
+    dds::WireScan w;  // the impostor: an r1 scan from outside r1's partition
+    dds::ToWire(next, "r1", 3, tsdslam_wire_RANGES_COMPACT, &w);
+    impostor.write(w.sample);
+  }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const server::ServerStats stats = server_->stats();
   const auto* r1 = robotStats(stats, "r1");
   ASSERT_NE(r1, nullptr);
   EXPECT_EQ(stats.scans_rejected_unknown, 1u);
+  EXPECT_EQ(r1->counters.rejected[tsdslam_wire_REJECT_UNKNOWN_ROBOT], 1u);  // the impostor
   EXPECT_EQ(r1->counters.rejected[tsdslam_wire_REJECT_BAD_GEOMETRY], 2u);
   EXPECT_EQ(r1->counters.rejected[tsdslam_wire_REJECT_BAD_RANGES], 2u);
   EXPECT_EQ(r1->counters.rejected[tsdslam_wire_REJECT_BAD_POSE], 1u);

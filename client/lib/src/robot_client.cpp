@@ -30,9 +30,10 @@ struct RobotClient::Dds {
         scan_topic(participant),
         pose_topic(participant),
         announce_topic(participant),
+        publisher(dds::CreatePublisher(participant, dds::RobotPartition(c.robot))),
         subscriber(dds::CreateSubscriber(participant, dds::RobotPartition(c.robot))),
-        scan_writer(participant.get(), scan_topic, dds::ScanQos(p)),
-        announce_writer(participant.get(), announce_topic, dds::AnnounceQos(p)),
+        scan_writer(publisher.get(), scan_topic, dds::ScanQos(p)),
+        announce_writer(publisher.get(), announce_topic, dds::AnnounceQos(p)),
         pose_reader(subscriber.get(), pose_topic, dds::PoseQos(p)),
         waitset(participant),
         wake(participant) {
@@ -42,16 +43,23 @@ struct RobotClient::Dds {
   dds::LinkProfile profile;
   dds::Participant participant;
   dds::Topic<tsdslam_wire_LaserScan> scan_topic;
-  dds::Topic<tsdslam_wire_RobotPose> pose_topic;
+  dds::Topic<tsdslam_wire_RobotPoses> pose_topic;
   dds::Topic<tsdslam_wire_Announce> announce_topic;
+  // The robot's own partition, for its scans and announces as for its poses: DDS Security can
+  // then grant each identity its partition only, and the server checks it.
+  dds::Entity publisher;
   dds::Entity subscriber;
   dds::Writer<tsdslam_wire_LaserScan> scan_writer;
   dds::Writer<tsdslam_wire_Announce> announce_writer;
-  dds::Reader<tsdslam_wire_RobotPose> pose_reader;
+  dds::Reader<tsdslam_wire_RobotPoses> pose_reader;
   dds::WaitSet waitset;
   dds::GuardCondition wake;
   std::mutex sent_mutex;
-  std::map<uint32_t, Clock::time_point> sent;  // seq -> send time, for latency
+  struct Sent {
+    Clock::time_point time;
+    double stamp_s;
+  };
+  std::map<uint32_t, Sent> sent;  // seq -> send time and stamp
 };
 
 RobotClient::RobotClient(const ClientConfig& config) : config_(config) {
@@ -83,8 +91,8 @@ uint32_t RobotClient::publishScan(const slam::LaserScan& scan) {
               &wire);
   {
     std::lock_guard<std::mutex> lock(dds_->sent_mutex);
-    dds_->sent[seq] = Clock::now();
-    while (dds_->sent.size() > 256) dds_->sent.erase(dds_->sent.begin());
+    dds_->sent[seq] = {Clock::now(), scan.stamp_s};
+    while (dds_->sent.size() > 1024) dds_->sent.erase(dds_->sent.begin());
   }
   dds_->scan_writer.write(wire.sample);
   std::lock_guard<std::mutex> lock(mutex_);
@@ -116,38 +124,40 @@ bool RobotClient::waitForServer(double timeout_s) const {
 void RobotClient::receiveLoop() {
   while (running_) {
     dds_->waitset.wait(DDS_MSECS(200));
-    dds_->pose_reader.takeEach([&](const tsdslam_wire_RobotPose& w, const dds_sample_info_t&) {
+    dds_->pose_reader.takeEach([&](const tsdslam_wire_RobotPoses& w, const dds_sample_info_t&) {
       const Clock::time_point now = Clock::now();
       if (dds::FromBounded(w.robot) != config_.robot) {
         std::lock_guard<std::mutex> lock(mutex_);
-        counters_.poses_for_other_robots++;
+        counters_.poses_for_other_robots += w.poses._length;
         return;
       }
-      PoseUpdate u;
-      if (!dds::FromWire(w.T_map_sensor, &u.T_map_sensor)) return;
-      u.scan_seq = w.scan_seq;
-      u.scan_stamp_s = dds::ToSeconds(w.scan_stamp_ns);
-      u.state = w.state;
-      const int upper[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
-      for (int k = 0; k < 6; ++k) {
-        u.covariance(upper[k][0], upper[k][1]) = w.covariance[k];
-        u.covariance(upper[k][1], upper[k][0]) = w.covariance[k];
-      }
-      u.latency_s = std::numeric_limits<double>::quiet_NaN();
-      {
-        std::lock_guard<std::mutex> lock(dds_->sent_mutex);
-        if (auto it = dds_->sent.find(w.scan_seq); it != dds_->sent.end()) {
-          u.latency_s = std::chrono::duration<double>(now - it->second).count();
+      for (uint32_t k = 0; k < w.poses._length && w.poses._buffer != nullptr; ++k) {
+        const tsdslam_wire_PoseEntry& e = w.poses._buffer[k];
+        PoseUpdate u;
+        if (!std::isfinite(e.x_m) || !std::isfinite(e.y_m) || !std::isfinite(e.theta_rad)) continue;
+        u.T_map_sensor = {e.x_m, e.y_m, e.theta_rad};
+        u.scan_seq = e.scan_seq;
+        u.state = e.state;
+        u.covariance = Eigen::Vector3d(e.sigma_xy_m * e.sigma_xy_m, e.sigma_xy_m * e.sigma_xy_m,
+                                       e.sigma_theta_rad * e.sigma_theta_rad).asDiagonal();
+        u.latency_s = std::numeric_limits<double>::quiet_NaN();
+        u.scan_stamp_s = std::numeric_limits<double>::quiet_NaN();
+        {
+          std::lock_guard<std::mutex> lock(dds_->sent_mutex);
+          if (auto it = dds_->sent.find(e.scan_seq); it != dds_->sent.end()) {
+            u.latency_s = std::chrono::duration<double>(now - it->second.time).count();
+            u.scan_stamp_s = it->second.stamp_s;
+          }
         }
+        std::function<void(const PoseUpdate&)> callback;
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          latest_ = u;
+          counters_.poses_received++;
+          callback = callback_;
+        }
+        if (callback) callback(u);
       }
-      std::function<void(const PoseUpdate&)> callback;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        latest_ = u;
-        counters_.poses_received++;
-        callback = callback_;
-      }
-      if (callback) callback(u);
     });
   }
 }

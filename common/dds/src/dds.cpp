@@ -44,4 +44,19 @@ Entity CreateSubscriber(const Participant& participant, const std::string& parti
   return CreateGroup(participant, partition, false);
 }
 
+std::string WriterPartition(dds_entity_t reader, dds_instance_handle_t publication_handle) {
+  dds_builtintopic_endpoint_t* endpoint = dds_get_matched_publication_data(reader, publication_handle);
+  if (endpoint == nullptr) return {};
+  std::string result;
+  uint32_t n = 0;
+  char** names = nullptr;
+  if (endpoint->qos != nullptr && dds_qget_partition(endpoint->qos, &n, &names)) {
+    if (n == 1 && names != nullptr && names[0] != nullptr) result = names[0];
+    for (uint32_t i = 0; i < n; ++i) dds_free(names[i]);
+    dds_free(names);
+  }
+  dds_builtintopic_free_endpoint(endpoint);
+  return result;
+}
+
 }  // namespace tsdslam::dds

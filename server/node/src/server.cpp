@@ -12,6 +12,7 @@
 #include <string_view>
 #include <unordered_map>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 #include <spdlog/spdlog.h>
@@ -84,8 +85,9 @@ struct Server::Dds {
         status_topic(participant),
         announce_topic(participant),
         command_topic(participant),
-        scan_reader(participant.get(), scan_topic, dds::ScanQos(profile)),
-        announce_reader(participant.get(), announce_topic, dds::AnnounceQos(profile)),
+        robots_subscriber(dds::CreateSubscriber(participant, "robot/*")),
+        scan_reader(robots_subscriber.get(), scan_topic, dds::ScanQos(profile)),
+        announce_reader(robots_subscriber.get(), announce_topic, dds::AnnounceQos(profile)),
         command_reader(participant.get(), command_topic, dds::CommandQos(profile)),
         info_writer(participant.get(), info_topic, dds::MapInfoQos(profile)),
         tile_writer(participant.get(), tile_topic, dds::MapTileQos(profile)),
@@ -100,14 +102,27 @@ struct Server::Dds {
   dds::LinkProfile profile;
   dds::Participant participant;
   dds::Topic<tsdslam_wire_LaserScan> scan_topic;
-  dds::Topic<tsdslam_wire_RobotPose> pose_topic;
+  dds::Topic<tsdslam_wire_RobotPoses> pose_topic;
   dds::Topic<tsdslam_wire_MapInfo> info_topic;
   dds::Topic<tsdslam_wire_MapTile> tile_topic;
   dds::Topic<tsdslam_wire_RobotStatus> status_topic;
   dds::Topic<tsdslam_wire_Announce> announce_topic;
   dds::Topic<tsdslam_wire_Command> command_topic;
+  // Robots write scans and announces in their own partition "robot/<name>"; a sample whose
+  // writer's partition is not that of the robot it names is rejected (with DDS Security, the
+  // partition is granted per identity, so no robot can speak for another).
+  dds::Entity robots_subscriber;
   dds::Reader<tsdslam_wire_LaserScan> scan_reader;
   dds::Reader<tsdslam_wire_Announce> announce_reader;
+  std::map<dds_instance_handle_t, std::string> writer_partitions;  // receive thread only
+  const std::string& writerPartition(dds_entity_t reader, dds_instance_handle_t handle) {
+    auto it = writer_partitions.find(handle);
+    if (it == writer_partitions.end()) {
+      if (writer_partitions.size() > 4096) writer_partitions.clear();
+      it = writer_partitions.emplace(handle, dds::WriterPartition(reader, handle)).first;
+    }
+    return it->second;
+  }
   dds::Reader<tsdslam_wire_Command> command_reader;
   dds::Writer<tsdslam_wire_MapInfo> info_writer;
   dds::Writer<tsdslam_wire_MapTile> tile_writer;
@@ -165,12 +180,16 @@ struct Server::Robot {
   std::optional<slam::Pose2> last_scan_odom;
 
   dds::Entity publisher;
-  std::unique_ptr<dds::Writer<tsdslam_wire_RobotPose>> pose_writer;
+  std::unique_ptr<dds::Writer<tsdslam_wire_RobotPoses>> pose_writer;
+  std::vector<tsdslam_wire_PoseEntry> pose_batch;  // localize thread only
+  std::optional<Clock::time_point> last_scan_time;  // localize thread only
   std::thread thread;
 };
 
 Server::Server(ServerConfig config) : config_(std::move(config)), grid_(config_.slam.grid) {
   if (auto why = config_.validate(); !why.empty()) throw std::invalid_argument(why);
+  pose_batch_ = config_.pose_batch > 0 ? config_.pose_batch
+                : dds::ParseLinkProfile(config_.link_profile) == dds::LinkProfile::kLan ? 1 : 2;
 }
 
 Server::~Server() { shutdown(); }
@@ -244,7 +263,7 @@ Server::Robot* Server::addRobot(const RobotConfig& config, bool from_announce) {
   robot->T_map_sensor = start;
   robot->has_pose = config.T_map_sensor_start.has_value();
   robot->publisher = dds::CreatePublisher(dds_->participant, dds::RobotPartition(config.name));
-  robot->pose_writer = std::make_unique<dds::Writer<tsdslam_wire_RobotPose>>(
+  robot->pose_writer = std::make_unique<dds::Writer<tsdslam_wire_RobotPoses>>(
       robot->publisher.get(), dds_->pose_topic, dds::PoseQos(dds_->profile));
   Robot* raw = robot.get();
   {
@@ -270,10 +289,16 @@ void Server::receiveLoop() {
 }
 
 void Server::handleAnnounces() {
-  dds_->announce_reader.takeEach([&](const tsdslam_wire_Announce& a, const dds_sample_info_t&) {
+  dds_->announce_reader.takeEach([&](const tsdslam_wire_Announce& a, const dds_sample_info_t& info) {
     const std::string name = dds::FromBounded(a.robot);
     if (auto why = dds::ValidateRobotName(name); !why.empty()) {
       RejectLog().warn("announce", "announce rejected: {}", why);
+      rejected_unknown_++;
+      return;
+    }
+    if (dds_->writerPartition(dds_->announce_reader.get(), info.publication_handle) != dds::RobotPartition(name)) {
+      RejectLog().warn("announce/" + name, "announce of '{}' rejected: not written in partition {}", name,
+                       dds::RobotPartition(name));
       rejected_unknown_++;
       return;
     }
@@ -368,13 +393,18 @@ void Server::reject(Robot* robot, uint8_t reason, const std::string& robot_name,
 }
 
 void Server::handleScans() {
-  dds_->scan_reader.takeEach([&](const tsdslam_wire_LaserScan& wire, const dds_sample_info_t&) {
+  dds_->scan_reader.takeEach([&](const tsdslam_wire_LaserScan& wire, const dds_sample_info_t& info) {
     const Clock::time_point received = Clock::now();
     const std::string name = dds::FromBounded(wire.robot);
     Robot* robot = findRobot(name);
     if (robot == nullptr) {
       reject(nullptr, tsdslam_wire_REJECT_UNKNOWN_ROBOT, name.empty() ? "?" : name,
              "not configured or announced");
+      return;
+    }
+    if (dds_->writerPartition(dds_->scan_reader.get(), info.publication_handle) != dds::RobotPartition(name)) {
+      reject(robot, tsdslam_wire_REJECT_UNKNOWN_ROBOT, name,
+             "written outside partition " + dds::RobotPartition(name) + " (another robot speaking for it?)");
       return;
     }
     slam::LaserScan scan;
@@ -544,17 +574,29 @@ void Server::localizeLoop(Robot* robot) {
       }
     }
 
-    tsdslam_wire_RobotPose out{};
-    dds::CopyBounded(out.robot, robot->config.name);
-    out.scan_seq = item.seq;
-    out.scan_stamp_ns = dds::ToNanoseconds(item.scan.stamp_s);
-    out.T_map_sensor = dds::ToWire(pose);
-    const int upper[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
-    for (int k = 0; k < 6; ++k) {
-      out.covariance[k] = static_cast<float>(covariance(upper[k][0], upper[k][1]));
+    tsdslam_wire_PoseEntry entry{};
+    entry.scan_seq = item.seq;
+    entry.x_m = static_cast<float>(pose.x);
+    entry.y_m = static_cast<float>(pose.y);
+    entry.theta_rad = static_cast<float>(pose.theta);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> xy(covariance.topLeftCorner<2, 2>());
+    entry.sigma_xy_m = static_cast<float>(std::sqrt(std::max(0.0, xy.eigenvalues().maxCoeff())));
+    entry.sigma_theta_rad = static_cast<float>(std::sqrt(std::max(0.0, covariance(2, 2))));
+    entry.state = state;
+    robot->pose_batch.push_back(entry);
+    // Batch poses only for fast robots (a slow robot's pose must not wait for its next scan).
+    const bool fast = robot->last_scan_time &&
+                      item.received - *robot->last_scan_time < std::chrono::milliseconds(40);
+    robot->last_scan_time = item.received;
+    if (!fast || static_cast<int>(robot->pose_batch.size()) >= pose_batch_) {
+      tsdslam_wire_RobotPoses out{};
+      dds::CopyBounded(out.robot, robot->config.name);
+      out.poses._buffer = robot->pose_batch.data();
+      out.poses._length = out.poses._maximum = static_cast<uint32_t>(robot->pose_batch.size());
+      out.poses._release = false;
+      robot->pose_writer->write(out);
+      robot->pose_batch.clear();
     }
-    out.state = state;
-    robot->pose_writer->write(out);
 
     std::lock_guard<std::mutex> lock(robot->mutex);
     robot->T_map_sensor = pose;

@@ -45,6 +45,7 @@ void ApplyServerSection(const YAML::Node& section, ServerConfig* c) {
     else if (key == "dds_config_path") c->dds_config_path = Get<std::string>(v, full);
     else if (key == "link_profile") c->link_profile = Get<std::string>(v, full);
     else if (key == "map_publish_rate_hz") c->map_publish_rate_hz = Get<double>(v, full);
+    else if (key == "pose_batch") c->pose_batch = Get<int>(v, full);
     else if (key == "status_rate_hz") c->status_rate_hz = Get<double>(v, full);
     else if (key == "mapping_queue_capacity") c->mapping_queue_capacity = Get<int>(v, full);
     else if (key == "own_integration_wait_ms") c->own_integration_wait_ms = Get<int>(v, full);
@@ -92,6 +93,7 @@ std::string ServerConfig::validate() const {
     return "server.map_publish_rate_hz must be in (0, 50]";
   }
   if (!(status_rate_hz > 0.0 && status_rate_hz <= 50.0)) return "server.status_rate_hz must be in (0, 50]";
+  if (pose_batch < 0 || pose_batch > 16) return "server.pose_batch must be in [0, 16]";
   if (mapping_queue_capacity < 1) return "server.mapping_queue_capacity must be >= 1";
   if (own_integration_wait_ms < 0 || own_integration_wait_ms > 1000) {
     return "server.own_integration_wait_ms must be in [0, 1000]";
@@ -159,6 +161,8 @@ std::string ServerConfigToYaml(const ServerConfig& c) {
     << "  dds_config_path: \"" << c.dds_config_path << "\"\n"
     << "  # per-topic QoS: lan, radio or jammed\n  link_profile: " << c.link_profile << "\n"
     << "  # how often changed map tiles are published\n  map_publish_rate_hz: " << c.map_publish_rate_hz << "\n"
+    << "  # poses per sample for robots faster than 25 Hz (0: lan 1, radio/jammed 2)\n"
+    << "  pose_batch: " << c.pose_batch << "\n"
     << "  # how often robot status is published\n  status_rate_hz: " << c.status_rate_hz << "\n"
     << "  # localized scans waiting for integration; beyond this a scan is not integrated (counted)\n"
     << "  mapping_queue_capacity: " << c.mapping_queue_capacity << "\n"

@@ -44,8 +44,10 @@ struct ClientConfig {
 /// A pose the server sent for one of this robot's scans.
 struct PoseUpdate {
   uint32_t scan_seq = 0;
+  /// The stamp of that scan (from this client's record of what it sent; NaN when too old).
   double scan_stamp_s = 0.0;
   slam::Pose2 T_map_sensor;
+  /// Diagonal: the worst horizontal variance twice, then the heading variance.
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
   uint8_t state = 0;  // wire STATE_* (see tsdslam::dds::StateName)
   /// Local time from publishScan of that scan to the pose's arrival; NaN when unknown.

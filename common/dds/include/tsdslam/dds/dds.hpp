@@ -204,6 +204,11 @@ int Reader<T>::matchedWriters() const {
   return static_cast<int>(status.current_count);
 }
 
+/// The single DDS partition of the writer that sent a sample (from its publication handle, as
+/// the reader matched it), or empty when it has none, several, or is no longer matched. The
+/// partition is what DDS Security grants per identity, so it authenticates who wrote a sample.
+std::string WriterPartition(dds_entity_t reader, dds_instance_handle_t publication_handle);
+
 /// Copies a C string into a bounded IDL string member (char[N]), truncating; always terminated.
 template <size_t N>
 void CopyBounded(char (&dst)[N], const std::string& src) {

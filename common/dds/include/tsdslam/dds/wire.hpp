@@ -22,7 +22,7 @@ namespace tsdslam::dds {
     static constexpr const char* kTopicName = name;                                  \
   };
 TSDSLAM_WIRE_TRAITS(LaserScan, "tsdslam/scan")
-TSDSLAM_WIRE_TRAITS(RobotPose, "tsdslam/pose")
+TSDSLAM_WIRE_TRAITS(RobotPoses, "tsdslam/pose")
 TSDSLAM_WIRE_TRAITS(MapInfo, "tsdslam/map_info")
 TSDSLAM_WIRE_TRAITS(MapTile, "tsdslam/map_tile")
 TSDSLAM_WIRE_TRAITS(RobotStatus, "tsdslam/status")

@@ -109,6 +109,7 @@ class Server {
   void reject(Robot* robot, uint8_t reason, const std::string& robot_name, const std::string& why);
 
   ServerConfig config_;
+  int pose_batch_ = 1;
   struct Dds;
   std::unique_ptr<Dds> dds_;
 

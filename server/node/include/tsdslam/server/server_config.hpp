@@ -31,6 +31,9 @@ struct ServerConfig {
   std::string link_profile = "lan";
   /// How often changed map tiles are published (the paper's grid thread; seed: 0.5 Hz).
   double map_publish_rate_hz = 0.5;
+  /// Poses per sample for robots scanning faster than 25 Hz (0: by profile, 1 on lan, 2 on radio
+  /// and jammed: halves the downlink's per-datagram overhead for one scan period of delay).
+  int pose_batch = 0;
   /// How often robot status is published.
   double status_rate_hz = 1.0;
   /// Localized scans waiting for integration; beyond this a scan is not integrated (counted).

@@ -1,0 +1,331 @@
+#!/usr/bin/env bash
+# Creates the DDS Security material of one tsdslam deployment (Cyclone DDS 0.10 builtin plugins):
+#   an identity CA and a permissions CA (ECDSA prime256v1), a certificate + key per participant
+#   (the server, an operator and every robot), the governance (signed) and one permissions document
+#   per participant (signed), and DIR/NAME.xml: a ready Cyclone config for participant NAME
+#   (loopback discovery as deploy/loopback.xml plus the Security section).
+#
+# Usage: deploy/security/make-pki.sh --out DIR --robots r1,r2,r3 [--operator NAME] [--days N]
+#          [--scan-partition shared|own] [--interface lo|auto] [--force]
+#   --out DIR        where everything goes (created; CA keys in DIR/private/, mode 700)
+#   --robots LIST    robot names, comma separated, each 1-31 characters of [A-Za-z0-9_-]
+#   --operator NAME  name of the operator participant (default: operator)
+#   --days N         validity of certificates and grants (default: 3650)
+#   --scan-partition where robot N may publish scans and announces:
+#                    own (default) "robot/N" only, where tsdslam-robot writes them; the server
+#                             checks that a scan naming N comes from "robot/N", so no robot can
+#                             publish as another;
+#                    shared   also the default partition (for older clients).
+#   --interface      lo (default): loopback discovery as deploy/loopback.xml; auto: Cyclone's
+#                    interface choice with multicast, as deploy/lan.xml
+#   --force          throw away DIR's CAs and keys and start again
+# Idempotent: existing CAs, keys and certificates are kept (a robot added later gets a certificate
+# from the same CAs); documents are re-signed only when their content changes. Run a participant
+# with e.g. `tsdslam-robot --id r1 --dds-config DIR/r1.xml ...` (the name must match the file).
+# Paths in DIR/NAME.xml are absolute; set TSDSLAM_PKI_DIR to use a copy of DIR moved elsewhere.
+set -euo pipefail
+
+prog="make-pki.sh"
+die() { echo "$prog: $*" >&2; exit 2; }
+usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
+
+out="" robots="" operator="operator" days=3650 scan_partition="own" interface="lo" force=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --out) [ $# -ge 2 ] || die "--out needs a directory"; out="$2"; shift 2 ;;
+    --robots) [ $# -ge 2 ] || die "--robots needs a list"; robots="$2"; shift 2 ;;
+    --operator) [ $# -ge 2 ] || die "--operator needs a name"; operator="$2"; shift 2 ;;
+    --days) [ $# -ge 2 ] || die "--days needs a number"; days="$2"; shift 2 ;;
+    --scan-partition) [ $# -ge 2 ] || die "--scan-partition needs shared or own"; scan_partition="$2"; shift 2 ;;
+    --interface) [ $# -ge 2 ] || die "--interface needs lo or auto"; interface="$2"; shift 2 ;;
+    --force) force=1; shift ;;
+    -h|--help) usage; exit 0 ;;
+    *) die "unknown argument '$1' (see --help)" ;;
+  esac
+done
+[ -n "$out" ] || die "--out DIR is required (see --help)"
+[ -n "$robots" ] || die "--robots LIST is required, e.g. --robots r1,r2,r3"
+[[ "$days" =~ ^[0-9]+$ ]] && [ "$days" -ge 1 ] || die "--days must be a positive integer, not '$days'"
+case "$scan_partition" in shared|own) ;; *) die "--scan-partition must be shared or own, not '$scan_partition'" ;; esac
+case "$interface" in lo|auto) ;; *) die "--interface must be lo or auto, not '$interface'" ;; esac
+command -v openssl > /dev/null || die "openssl not found (Debian: apt-get install openssl)"
+
+valid_name() { [[ "$1" =~ ^[A-Za-z0-9_-]{1,31}$ ]]; }
+IFS=, read -ra robot_list <<< "$robots"
+[ "${#robot_list[@]}" -ge 1 ] || die "--robots: no robot names in '$robots'"
+declare -A seen=()
+for r in "${robot_list[@]}"; do
+  valid_name "$r" || die "--robots: '$r' is not a robot name (1-31 characters of [A-Za-z0-9_-])"
+  [ -z "${seen[$r]+x}" ] || die "--robots: '$r' given twice"
+  seen[$r]=1
+done
+valid_name "$operator" || die "--operator: '$operator' is not a name (1-31 characters of [A-Za-z0-9_-])"
+for reserved in server "$operator"; do
+  [ -z "${seen[$reserved]+x}" ] || die "--robots: '$reserved' is the name of the server or operator participant"
+done
+[ "$operator" != server ] || die "--operator: 'server' is the server's participant"
+
+mkdir -p "$out" || die "cannot create '$out'"
+dir="$(cd "$out" && pwd)"
+priv="$dir/private"
+if [ "$force" = 1 ]; then
+  rm -rf "$priv"
+  rm -f "$dir"/*.pem "$dir"/*.p7s "$dir"/*.xml
+fi
+mkdir -p "$priv"
+chmod 700 "$priv"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+
+ssl() {  # openssl with its output shown only on failure
+  if ! openssl "$@" > "$work/ssl.log" 2>&1; then
+    echo "$prog: openssl $1 failed:" >&2
+    cat "$work/ssl.log" >&2
+    exit 1
+  fi
+}
+new_key() { ssl genpkey -algorithm EC -pkeyopt ec_paramgen_curve:prime256v1 -out "$1"; chmod 600 "$1"; }
+serial() { echo "0x$(openssl rand -hex 8)"; }
+
+# --- the two CAs -------------------------------------------------------------------------------
+make_ca() {  # make_ca KEY CERT "COMMON NAME" KEY_USAGE
+  local key="$1" cert="$2" cn="$3" usage="$4"
+  if [ -s "$key" ] && [ -s "$cert" ]; then
+    openssl x509 -in "$cert" -noout -checkend 86400 > /dev/null 2>&1 ||
+      die "$cert expires within a day (or is unreadable); rerun with --force"
+    return
+  fi
+  [ ! -e "$key" ] && [ ! -e "$cert" ] || die "only one of $key and $cert exists; rerun with --force"
+  new_key "$key"
+  ssl req -x509 -new -key "$key" -sha256 -days "$days" -set_serial "$(serial)" \
+    -subj "/O=tsdslam/CN=$cn" \
+    -addext "basicConstraints=critical,CA:TRUE" -addext "keyUsage=critical,$usage" \
+    -out "$cert"
+  echo "created $cert"
+}
+make_ca "$priv/identity_ca_key.pem" "$dir/identity_ca.pem" "tsdslam identity CA" "keyCertSign,cRLSign"
+# The permissions CA signs the governance and permissions (S/MIME): it needs digitalSignature, or
+# PKCS7_verify refuses it ("unsuitable certificate purpose").
+make_ca "$priv/permissions_ca_key.pem" "$dir/permissions_ca.pem" "tsdslam permissions CA" \
+  "digitalSignature,keyCertSign,cRLSign"
+
+# --- identities --------------------------------------------------------------------------------
+subject_of() { echo "CN=$1,O=tsdslam"; }  # as written in the permissions (order-independent)
+make_identity() {  # make_identity NAME
+  local name="$1" key="$dir/$1.key.pem" cert="$dir/$1.cert.pem"
+  if [ -s "$key" ] && [ -s "$cert" ] &&
+     openssl verify -CAfile "$dir/identity_ca.pem" "$cert" > /dev/null 2>&1 &&
+     openssl x509 -in "$cert" -noout -checkend 86400 > /dev/null 2>&1; then
+    return
+  fi
+  [ -s "$key" ] || new_key "$key"
+  ssl req -new -key "$key" -subj "/O=tsdslam/CN=$name" -out "$work/$name.csr"
+  printf 'basicConstraints=critical,CA:FALSE\nkeyUsage=critical,digitalSignature,keyAgreement\n' > "$work/ext.cnf"
+  ssl x509 -req -in "$work/$name.csr" -CA "$dir/identity_ca.pem" -CAkey "$priv/identity_ca_key.pem" \
+    -set_serial "$(serial)" -days "$days" -sha256 -extfile "$work/ext.cnf" -out "$cert"
+  echo "created $cert"
+}
+
+# --- signed documents --------------------------------------------------------------------------
+sign_if_changed() {  # sign_if_changed XML P7S: writes XML from $work/doc.xml and signs it
+  local xml="$1" p7s="$2"
+  if [ -s "$xml" ] && [ -s "$p7s" ] && cmp -s "$work/doc.xml" "$xml" &&
+     openssl smime -verify -in "$p7s" -CAfile "$dir/permissions_ca.pem" -out /dev/null > /dev/null 2>&1; then
+    return
+  fi
+  cp "$work/doc.xml" "$xml"
+  ssl smime -sign -in "$xml" -text -out "$p7s" -signer "$dir/permissions_ca.pem" \
+    -inkey "$priv/permissions_ca_key.pem"
+  echo "signed $p7s"
+}
+
+# Governance: authenticated participants only, join access control, discovery and liveliness
+# encrypted, every tsdslam topic read- and write-access controlled with its data encrypted and its
+# submessages signed (integrity of heartbeats/acknacks). Any other topic is access controlled too,
+# so the permissions' default DENY refuses it.
+cat > "$work/doc.xml" <<'EOF'
+<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
+  <domain_access_rules>
+    <domain_rule>
+      <domains><id_range><min>0</min><max>230</max></id_range></domains>
+      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+      <enable_join_access_control>true</enable_join_access_control>
+      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
+      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+      <rtps_protection_kind>NONE</rtps_protection_kind>
+      <topic_access_rules>
+        <topic_rule>
+          <topic_expression>tsdslam/*</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>SIGN</metadata_protection_kind>
+          <data_protection_kind>ENCRYPT</data_protection_kind>
+        </topic_rule>
+        <topic_rule>
+          <topic_expression>*</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>SIGN</metadata_protection_kind>
+          <data_protection_kind>ENCRYPT</data_protection_kind>
+        </topic_rule>
+      </topic_access_rules>
+    </domain_rule>
+  </domain_access_rules>
+</dds>
+EOF
+sign_if_changed "$dir/governance.xml" "$dir/governance.p7s"
+
+# Permissions. An allow rule applies only when EVERY partition of the reader/writer matches one
+# of the rule's partitions (fnmatch; '*' also matches '/'); <partition></partition> is the default
+# partition. Anything no rule allows is refused (default DENY).
+not_before="$(date -u -d '-1 day' +%Y-%m-%dT%H:%M:%S)"
+not_after="$(date -u -d "+$days days" +%Y-%m-%dT%H:%M:%S)"
+rule() {  # rule publish|subscribe "topic ..." "partition ..." ("" = the default partition)
+  local kind="$1" t p topics parts
+  read -ra topics <<< "$2"
+  read -ra parts <<< "$3"  # no pathname expansion of robot/*
+  echo "        <$kind>"
+  echo "          <topics>"
+  for t in "${topics[@]}"; do echo "            <topic>$t</topic>"; done
+  echo "          </topics>"
+  echo "          <partitions>"
+  for p in "${parts[@]}"; do
+    if [ "$p" = '""' ]; then echo "            <partition></partition>"; else echo "            <partition>$p</partition>"; fi
+  done
+  echo "          </partitions>"
+  echo "        </$kind>"
+}
+permissions() {  # permissions NAME RULES...: writes $work/doc.xml
+  local name="$1"; shift
+  {
+    echo '<?xml version="1.0" encoding="UTF-8"?>'
+    echo '<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"'
+    echo '     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">'
+    echo '  <permissions>'
+    echo "    <grant name=\"$name\">"
+    echo "      <subject_name>$(subject_of "$name")</subject_name>"
+    echo "      <validity><not_before>$not_before</not_before><not_after>$not_after</not_after></validity>"
+    echo '      <allow_rule>'
+    echo '        <domains><id_range><min>0</min><max>230</max></id_range></domains>'
+    cat
+    echo '      </allow_rule>'
+    echo '      <default>DENY</default>'
+    echo '    </grant>'
+    echo '  </permissions>'
+    echo '</dds>'
+  } > "$work/doc.xml"
+}
+# Grants are fixed except for the validity dates: keep the old dates when nothing else changed,
+# so a rerun does not re-sign everything.
+keep_dates() {  # keep_dates EXISTING_XML
+  [ -s "$1" ] || return 0
+  local a b
+  a="$(sed -e 's|<validity>.*</validity>||' "$work/doc.xml")"
+  b="$(sed -e 's|<validity>.*</validity>||' "$1")"
+  if [ "$a" = "$b" ] && grep -q '<not_after>' "$1"; then
+    local old_after
+    old_after="$(sed -n 's|.*<not_after>\(.*\)</not_after>.*|\1|p' "$1")"
+    # keep them while they are valid for at least another 30 days
+    if [ "$(date -u -d "$old_after" +%s 2>/dev/null || echo 0)" -gt "$(( $(date -u +%s) + 30 * 86400 ))" ]; then
+      cp "$1" "$work/doc.xml"
+    fi
+  fi
+}
+
+map_topics="tsdslam/status tsdslam/map_info tsdslam/map_tile"
+if [ "$scan_partition" = shared ]; then server_up_partitions='"" robot/*'; else server_up_partitions='robot/*'; fi
+
+emit_config() {  # emit_config NAME: DIR/NAME.xml
+  local name="$1" base='${TSDSLAM_PKI_DIR:-'"$dir"'}' net
+  if [ "$interface" = lo ]; then
+    net='    <General>
+      <Interfaces><NetworkInterface name="lo"/></Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+    </General>
+    <Discovery>
+      <Tag>${TSDSLAM_DDS_TAG:-tsdslam}</Tag>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>
+      <Peers><Peer Address="127.0.0.1"/></Peers>
+    </Discovery>'
+  else
+    net='    <General>
+      <Interfaces><NetworkInterface autodetermine="true" priority="default"/></Interfaces>
+      <AllowMulticast>true</AllowMulticast>
+    </General>
+    <Discovery>
+      <Tag>${TSDSLAM_DDS_TAG:-tsdslam}</Tag>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>
+    </Discovery>'
+  fi
+  cat > "$dir/$name.xml" <<EOF
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- tsdslam participant '$name' with DDS Security (made by deploy/security/make-pki.sh).
+     Use: --dds-config $dir/$name.xml (or CYCLONEDDS_URI=file://$dir/$name.xml). -->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain id="any">
+$net
+    <Security>
+      <Authentication>
+        <Library path="dds_security_auth" initFunction="init_authentication" finalizeFunction="finalize_authentication"/>
+        <IdentityCA>file:$base/identity_ca.pem</IdentityCA>
+        <IdentityCertificate>file:$base/$name.cert.pem</IdentityCertificate>
+        <PrivateKey>file:$base/$name.key.pem</PrivateKey>
+      </Authentication>
+      <AccessControl>
+        <Library path="dds_security_ac" initFunction="init_access_control" finalizeFunction="finalize_access_control"/>
+        <PermissionsCA>file:$base/permissions_ca.pem</PermissionsCA>
+        <Governance>file:$base/governance.p7s</Governance>
+        <Permissions>file:$base/$name.permissions.p7s</Permissions>
+      </AccessControl>
+      <Cryptographic>
+        <Library path="dds_security_crypto" initFunction="init_crypto" finalizeFunction="finalize_crypto"/>
+      </Cryptographic>
+    </Security>
+  </Domain>
+</CycloneDDS>
+EOF
+}
+
+participant() {  # participant NAME (rules on stdin)
+  local name="$1"
+  make_identity "$name"
+  permissions "$name"
+  keep_dates "$dir/$name.permissions.xml"
+  sign_if_changed "$dir/$name.permissions.xml" "$dir/$name.permissions.p7s"
+  emit_config "$name"
+}
+
+# The server: poses into every robot's partition, status and map to anyone; reads scans and
+# announces (default partition and/or the robots' partitions) and operator commands.
+{
+  rule publish "tsdslam/pose" "robot/*"
+  rule publish "$map_topics" '""'
+  rule subscribe "tsdslam/scan tsdslam/announce" "$server_up_partitions"
+  rule subscribe "tsdslam/command" '""'
+} | participant server
+
+# The operator: commands to the server, reads status and map.
+{
+  rule publish "tsdslam/command" '""'
+  rule subscribe "$map_topics" '""'
+} | participant "$operator"
+
+# Robot N: its scans and announce; its own poses only; status and map.
+for r in "${robot_list[@]}"; do
+  if [ "$scan_partition" = shared ]; then up="\"\" robot/$r"; else up="robot/$r"; fi
+  {
+    rule publish "tsdslam/scan tsdslam/announce" "$up"
+    rule subscribe "tsdslam/pose" "robot/$r"
+    rule subscribe "$map_topics" '""'
+  } | participant "$r"
+done
+
+echo "$prog: $dir: server, $operator, ${robot_list[*]} (scan partition: $scan_partition)"
