@@ -62,5 +62,27 @@ TEST(Reliability, ServerKilledAndResumedContinuesMapAndPoses) {
   EXPECT_NE(ReadText(out + "/truncated.log").find("truncated"), std::string::npos);
 }
 
+TEST(Reliability, ASilentRobotIsReportedLostAndRecoversWhenItReturns) {
+  const std::string out = ::testing::TempDir() + "/tsdslam-silent-" + std::to_string(getpid());
+  std::filesystem::remove_all(out);
+  const std::string command = std::string(TSDSLAM_SOURCE_DIR) + "/tests/reliability/silent_robot.sh " +
+                              TSDSLAM_BIN_DIR + " " + TSDSLAM_SOURCE_DIR + " " + out + " > " + out +
+                              ".log 2>&1";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << ReadText(out + ".log");
+  const std::string log = ReadText(out + "/server.log");
+  EXPECT_NE(log.find("robot 'r1' silent for"), std::string::npos) << log;
+  EXPECT_NE(log.find("reported lost"), std::string::npos) << log;
+  EXPECT_NE(log.find("robot 'r1' back after"), std::string::npos) << log;
+  const common::Trajectory server = common::ReadTum(out + "/r1.tum");
+  const common::Trajectory truth = common::ReadTum(out + "/r1.gt.tum");
+  int after = 0;
+  for (const auto& p : server) after += p.stamp_s > 25.5 ? 1 : 0;
+  EXPECT_GT(after, 250);  // 14.5 s at 20 Hz after the blackout
+  const common::AteResult ate = common::AbsoluteTrajectoryError(server, truth, false, 0.01);
+  EXPECT_GT(ate.matched, 550);
+  EXPECT_LE(ate.rmse_m, 0.05);
+}
+
 }  // namespace
 }  // namespace tsdslam

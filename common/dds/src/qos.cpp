@@ -33,7 +33,7 @@ Qos Make(bool reliable, bool transient_local, int depth) {
 }  // namespace
 
 Qos ScanQos(LinkProfile) { return Make(false, false, 1); }
-Qos PoseQos(LinkProfile profile) { return Make(profile == LinkProfile::kLan, false, 1); }
+Qos PoseQos(LinkProfile) { return Make(false, false, 1); }
 Qos MapTileQos(LinkProfile) { return Make(true, true, 1); }
 Qos MapInfoQos(LinkProfile) { return Make(true, true, 1); }
 Qos StatusQos(LinkProfile profile) { return Make(profile != LinkProfile::kJammed, false, 1); }

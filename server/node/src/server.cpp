@@ -164,6 +164,9 @@ struct Server::Robot {
   RobotCounters counters;
   common::Trajectory trajectory;
 
+  std::optional<Clock::time_point> last_received;  // guarded by mutex
+  bool silent = false;                             // guarded by mutex
+
   // Receive thread only.
   std::optional<uint32_t> last_seq;
   double last_stamp_s = -1.0;
@@ -174,7 +177,8 @@ struct Server::Robot {
   int accepted_in_row = 0;
   uint64_t scans_seen = 0;
   std::optional<slam::Pose2> last_odom;  // for dead reckoning while SLAM is off
-  std::optional<slam::Pose2> resume_odom;  // odometry at the snapshot this robot was restored from
+  // Guarded by mutex: odometry to bridge from (restored from a snapshot, or back from silence).
+  std::optional<slam::Pose2> resume_odom;
 
   // Guarded by mutex (written by the localize thread).
   std::optional<slam::Pose2> last_scan_odom;
@@ -444,6 +448,13 @@ void Server::handleScans() {
     robot->last_stamp_s = scan.stamp_s;
     {
       std::lock_guard<std::mutex> lock(robot->mutex);
+      if (robot->silent) {
+        spdlog::info("robot '{}' back after {:.1f} s of silence: bridging with odometry", name,
+                     std::chrono::duration<double>(received - *robot->last_received).count());
+        robot->silent = false;
+        robot->resume_odom = robot->last_scan_odom;  // re-localize from the odometry-bridged pose
+      }
+      robot->last_received = received;
       robot->counters.received++;
       robot->counters.lost += gap;
       if (robot->pending) robot->counters.dropped++;
@@ -774,7 +785,23 @@ void Server::publishMap() {
   dds_->info_writer.write(info);
 }
 
+void Server::checkSilentRobots() {
+  const auto now = Clock::now();
+  std::lock_guard<std::mutex> lock(robots_mutex_);
+  for (auto& r : robots_) {
+    std::lock_guard<std::mutex> robot_lock(r->mutex);
+    if (r->silent || !r->last_received) continue;
+    const double quiet_s = std::chrono::duration<double>(now - *r->last_received).count();
+    if (quiet_s > config_.silent_after_s) {
+      r->silent = true;
+      r->state = tsdslam_wire_STATE_LOST;
+      spdlog::warn("robot '{}' silent for {:.1f} s: reported lost", r->config.name, quiet_s);
+    }
+  }
+}
+
 void Server::publishStatus() {
+  checkSilentRobots();
   for (const RobotSnapshot& r : stats().robots) {
     tsdslam_wire_RobotStatus s{};
     dds::CopyBounded(s.robot, r.name);

@@ -46,6 +46,7 @@ void ApplyServerSection(const YAML::Node& section, ServerConfig* c) {
     else if (key == "link_profile") c->link_profile = Get<std::string>(v, full);
     else if (key == "map_publish_rate_hz") c->map_publish_rate_hz = Get<double>(v, full);
     else if (key == "pose_batch") c->pose_batch = Get<int>(v, full);
+    else if (key == "silent_after_s") c->silent_after_s = Get<double>(v, full);
     else if (key == "status_rate_hz") c->status_rate_hz = Get<double>(v, full);
     else if (key == "mapping_queue_capacity") c->mapping_queue_capacity = Get<int>(v, full);
     else if (key == "own_integration_wait_ms") c->own_integration_wait_ms = Get<int>(v, full);
@@ -93,6 +94,7 @@ std::string ServerConfig::validate() const {
     return "server.map_publish_rate_hz must be in (0, 50]";
   }
   if (!(status_rate_hz > 0.0 && status_rate_hz <= 50.0)) return "server.status_rate_hz must be in (0, 50]";
+  if (!(silent_after_s > 0.0)) return "server.silent_after_s must be positive";
   if (pose_batch < 0 || pose_batch > 16) return "server.pose_batch must be in [0, 16]";
   if (mapping_queue_capacity < 1) return "server.mapping_queue_capacity must be >= 1";
   if (own_integration_wait_ms < 0 || own_integration_wait_ms > 1000) {
@@ -163,6 +165,8 @@ std::string ServerConfigToYaml(const ServerConfig& c) {
     << "  # how often changed map tiles are published\n  map_publish_rate_hz: " << c.map_publish_rate_hz << "\n"
     << "  # poses per sample for robots faster than 25 Hz (0: lan 1, radio/jammed 2)\n"
     << "  pose_batch: " << c.pose_batch << "\n"
+    << "  # a robot without scans for this long is reported lost; on return it is bridged with odometry\n"
+    << "  silent_after_s: " << c.silent_after_s << "\n"
     << "  # how often robot status is published\n  status_rate_hz: " << c.status_rate_hz << "\n"
     << "  # localized scans waiting for integration; beyond this a scan is not integrated (counted)\n"
     << "  mapping_queue_capacity: " << c.mapping_queue_capacity << "\n"

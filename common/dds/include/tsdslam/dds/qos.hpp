@@ -2,8 +2,9 @@
 // Per-topic QoS chosen from a link profile. The Cyclone configuration XML (deploy/lan.xml,
 // radio.xml, jammed.xml) sets the transport; these choose what each topic asks of it:
 //   scans      best effort, keep last 1: a late scan is worth less than the next one
-//   poses      lan: reliable keep last 1; radio/jammed: best effort keep last 1 (the next pose
-//              replaces a lost one; retransmits would only queue behind it)
+//   poses      best effort, keep last 1 on every profile (the next pose replaces a lost one;
+//              retransmits would only queue behind it; and a robot on any profile matches a
+//              server on any other); radio/jammed batch 2 poses per sample (server.pose_batch)
 //   map tiles  reliable, transient local, keep last 1 per tile: late joiners get every tile
 //   map info   reliable, transient local, keep last 1
 //   status     lan/radio: reliable keep last 1 per robot; jammed: best effort

@@ -103,6 +103,7 @@ class Server {
   void gridLoop();
   void publishMap();
   void publishStatus();
+  void checkSilentRobots();
   void handleCommands();
   void handleAnnounces();
   void handleScans();

@@ -34,6 +34,9 @@ struct ServerConfig {
   /// Poses per sample for robots scanning faster than 25 Hz (0: by profile, 1 on lan, 2 on radio
   /// and jammed: halves the downlink's per-datagram overhead for one scan period of delay).
   int pose_batch = 0;
+  /// A robot that sends no scan for this long is reported lost (its status); when it comes back
+  /// its pose is bridged with its odometry and it re-localizes before integrating again.
+  double silent_after_s = 2.0;
   /// How often robot status is published.
   double status_rate_hz = 1.0;
   /// Localized scans waiting for integration; beyond this a scan is not integrated (counted).
