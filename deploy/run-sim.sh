@@ -59,7 +59,7 @@ trap - EXIT
   echo "| robot | poses | ATE RMSE (m) | ATE mean (m) | ATE max (m) | <= 0.05 m |"
   echo "| --- | --- | --- | --- | --- | --- |"
   for name in "${names[@]}"; do
-    if line=$("$bin/tsdslam-eval" "$out/$name.tum" --reference "$out/$name.gt.tum" 2>/dev/null); then
+    if line=$("$bin/tsdslam-eval" "$out/$name.tum" --reference "$out/$name.gt.tum" --max-stamp-gap 0.001 2>/dev/null); then
       read -r rmse mean max n < <(echo "$line" | sed -n 's/.*rmse \([0-9.]*\) m, mean \([0-9.]*\) m, max \([0-9.]*\) m over \([0-9]*\) poses/\1 \2 \3 \4/p')
       ok=$(awk -v r="$rmse" 'BEGIN { print (r <= 0.05) ? "yes" : "no" }')
       echo "| $name | $n | $rmse | $mean | $max | $ok |"

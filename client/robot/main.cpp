@@ -65,6 +65,8 @@ int main(int argc, char** argv) {
   double speed = 1.0, epoch_s = 0.0, wait_server_s = 15.0, linger_s = 1.0, duration_s = 0.0;
   int domain = 0;
   double silence_at_s = -1.0, silence_for_s = 0.0;
+  bool adaptive = false;
+  double min_rate_hz = 2.0;
   bool no_odom = false, quiet = false, lockstep = false, raw_ranges = false, slam_off = false;
   app.add_option("--id", id, "robot name, 1-31 characters of [A-Za-z0-9_-]")->required();
   auto* replay_opt = app.add_option("--replay", replay, "CARMEN log to replay")->check(CLI::ExistingFile);
@@ -84,6 +86,8 @@ int main(int argc, char** argv) {
   app.add_option("--wait-server", wait_server_s, "seconds to wait for the server before giving up");
   app.add_option("--linger", linger_s, "seconds to wait for the last poses after the last scan");
   app.add_flag("--no-odom", no_odom, "do not send odometry");
+  app.add_flag("--adaptive", adaptive, "with --sim: adapt the scan rate to the link (fewer scans when poses come back late or not at all)");
+  app.add_option("--min-rate", min_rate_hz, "with --adaptive: the floor of the scan rate (Hz)");
   app.add_option("--silence-at", silence_at_s, "with --sim: stop sending at this scenario time (a radio blackout) ...");
   app.add_option("--silence-for", silence_for_s, "... for this many seconds (the robot keeps driving)");
   app.add_flag("--raw-ranges", raw_ranges, "send 2 bytes per beam instead of the compact encoding");
@@ -109,6 +113,7 @@ int main(int argc, char** argv) {
     cc.link_profile = profile;
     cc.compact_ranges = !raw_ranges;
     cc.slam_enabled = !slam_off;
+    cc.min_rate_hz = min_rate_hz;
     if (!dds_config.empty()) cc.dds_config = ReadText(dds_config);
     if (!replay.empty()) {
       log = common::ReadCarmenLog(replay);
@@ -196,8 +201,12 @@ int main(int argc, char** argv) {
         if (!s) break;
         if (no_odom) s->scan.T_odom_sensor.reset();
         if (silence_at_s >= 0.0 && t >= silence_at_s && t < silence_at_s + silence_for_s) continue;
-        robot.publishScan(s->scan);
-        ++sent;
+        if (adaptive) {
+          if (robot.offerScan(s->scan)) ++sent;
+        } else {
+          robot.publishScan(s->scan);
+          ++sent;
+        }
       }
     }
     // Wait for the last answers.

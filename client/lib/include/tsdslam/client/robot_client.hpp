@@ -16,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -39,6 +40,15 @@ struct ClientConfig {
   bool slam_enabled = true;
   /// Compact range encoding (common/range_codec.hpp); false: 2 bytes per beam.
   bool compact_ranges = true;
+  /// Adaptive scan rate for offerScan: when poses come back late (median latency above
+  /// congested_latency_s) or missing (more than congested_loss_ratio of the scans of the last
+  /// second unanswered), the rate halves, down to min_rate_hz; when the link is clear it grows by
+  /// a quarter per second up to max_rate_hz (0: every scan). The server bridges the gaps with
+  /// odometry (its prediction spans however many scans were skipped).
+  double min_rate_hz = 2.0;
+  double max_rate_hz = 0.0;
+  double congested_latency_s = 0.3;
+  double congested_loss_ratio = 0.2;
 };
 
 /// A pose the server sent for one of this robot's scans.
@@ -71,6 +81,10 @@ class RobotClient {
 
   /// Sends one scan (its odometry too when set); returns its sequence number.
   uint32_t publishScan(const slam::LaserScan& scan);
+  /// Sends the scan when the adaptive rate allows it (see ClientConfig); returns whether it did.
+  bool offerScan(const slam::LaserScan& scan);
+  /// The adaptive controller's current rate (Hz; infinite until it first throttles).
+  double currentRateHz() const;
   /// Called on the client's thread for each pose received.
   void onPose(std::function<void(const PoseUpdate&)> callback);
   std::optional<PoseUpdate> latestPose() const;
@@ -90,6 +104,12 @@ class RobotClient {
   std::optional<PoseUpdate> latest_;
   ClientCounters counters_;
   uint32_t next_seq_ = 0;
+  // Adaptive rate (offerScan's thread, under mutex_ where the receive thread also writes).
+  double rate_hz_ = 0.0;  // 0: unthrottled
+  double last_offered_sent_stamp_s_ = -1e300;
+  double window_start_stamp_s_ = -1e300;
+  uint64_t window_sent_ = 0, window_answered_ = 0;
+  std::vector<double> window_latencies_s_;
   std::atomic<bool> running_{true};
   std::thread thread_;
 };

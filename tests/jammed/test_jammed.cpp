@@ -1,0 +1,106 @@
+// The jammed-link harness (issue 4): one simulated robot (1081 beams, 40 Hz, 40 s) against
+// tsdslam-server over an emulated radio link of 256 kbit/s with 10 % frame loss per direction
+// (deploy/jammed/run-link.sh: two network namespaces, veth, tbf, nftables), compared with the same
+// run on loopback without limits. Needs root and network namespaces; skips with the script's
+// "skipping: ..." message (its exit code 77) where they are missing. Takes about 2 x 50 s.
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+const std::string kRepo = TSDSLAM_SOURCE_DIR;
+const std::string kBin = TSDSLAM_BIN_DIR;
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A number from result.json ({"key": 1.5, ...}, flat); nullopt when absent or null.
+std::optional<double> JsonNumber(const std::string& json, const std::string& key) {
+  std::smatch m;
+  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *(-?[0-9.eE+-]+)"))) return std::nullopt;
+  return std::stod(m[1]);
+}
+
+struct LinkRun {
+  int exit_code = -1;
+  std::string dir;
+  std::string stderr_text;  // run-link.sh's messages (the "skipping: ..." reason on 77)
+  std::string json;
+};
+
+LinkRun RunLink(const std::string& rate, int loss) {
+  LinkRun run;
+  run.dir = ::testing::TempDir() + "/tsdslam-jammed-" + std::to_string(getpid()) + "-" +
+            (rate == "none" ? std::string("reference") : rate + "-" + std::to_string(loss));
+  std::filesystem::remove_all(run.dir);
+  std::filesystem::create_directories(run.dir);
+  const std::string command = "TSDSLAM_BIN_DIR=" + kBin + " " + kRepo + "/deploy/jammed/run-link.sh --rate " +
+                              rate + " --loss " + std::to_string(loss) + " --profile radio --out " + run.dir +
+                              " > " + run.dir + "/run.stdout 2> " + run.dir + "/run.stderr";
+  const int status = std::system(command.c_str());
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  run.stderr_text = ReadText(run.dir + "/run.stderr");
+  run.json = ReadText(run.dir + "/result.json");
+  return run;
+}
+
+// One test, so that ctest (which runs every discovered test in a process of its own) does each run
+// once.
+TEST(JammedLink, At256kbit10PercentLossPoseRateAndErrorHold) {
+  // The constrained run first: when the machine cannot do it, the reference is not needed.
+  const LinkRun jammed = RunLink("256kbit", 10);
+  if (jammed.exit_code == 77) {
+    std::string why = jammed.stderr_text;
+    const size_t at = why.find("skipping:");
+    if (at != std::string::npos) why = why.substr(at);
+    while (!why.empty() && why.back() == '\n') why.pop_back();
+    GTEST_SKIP() << why;
+  }
+  ASSERT_EQ(jammed.exit_code, 0) << "run-link.sh 256kbit/10 % failed; files in " << jammed.dir << "\n"
+                                 << jammed.stderr_text << jammed.json;
+  const LinkRun reference = RunLink("none", 0);
+  ASSERT_EQ(reference.exit_code, 0) << "the unconstrained reference run failed; files in " << reference.dir
+                                    << "\n" << reference.stderr_text << reference.json;
+  std::printf("256kbit/10 %%: %s\nunconstrained: %s\n", jammed.json.c_str(), reference.json.c_str());
+
+  // Pose rate: >= 10 Hz over the whole scenario.
+  const auto rate = JsonNumber(jammed.json, "pose_rate_hz");
+  ASSERT_TRUE(rate) << jammed.json;
+  EXPECT_GE(*rate, 10.0) << "files in " << jammed.dir << "\n" << jammed.json;
+  const auto sent = JsonNumber(jammed.json, "scans_sent");
+  ASSERT_TRUE(sent);
+  EXPECT_GT(*sent, 1000) << "the robot did not run its whole scenario";
+
+  // Trajectory error of the poses the robot received.
+  const auto error = JsonNumber(jammed.json, "ate_rmse_m");
+  const auto reference_error = JsonNumber(reference.json, "ate_rmse_m");
+  ASSERT_TRUE(error) << jammed.json;
+  ASSERT_TRUE(reference_error) << reference.json;
+  // The unconstrained run itself must track (the simulated office: a few mm).
+  EXPECT_LE(*reference_error, 0.05) << reference.json;
+  // Within 1.5x of unconstrained; a floor of 1 cm on the allowance keeps a mm-level reference from
+  // turning sub-millimetre noise into a failure.
+  const double allowed = std::max(1.5 * *reference_error, *reference_error + 0.01);
+  EXPECT_LE(*error, allowed) << "jammed " << *error << " m vs unconstrained " << *reference_error << " m\n"
+                             << jammed.json << "\n" << reference.json;
+  EXPECT_LE(*error, 0.05) << jammed.json;
+}
+
+}  // namespace
