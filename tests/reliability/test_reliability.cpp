@@ -12,6 +12,8 @@
 #include <gtest/gtest.h>
 
 #include "tsdslam/common/evaluation.hpp"
+#include "tsdslam/common/map_io.hpp"
+#include "tsdslam/slam/occupancy.hpp"
 #include "tsdslam/common/trajectory_io.hpp"
 
 namespace tsdslam {
@@ -82,6 +84,31 @@ TEST(Reliability, ASilentRobotIsReportedLostAndRecoversWhenItReturns) {
   const common::AteResult ate = common::AbsoluteTrajectoryError(server, truth, false, 0.01);
   EXPECT_GT(ate.matched, 550);
   EXPECT_LE(ate.rmse_m, 0.05);
+}
+
+TEST(Reliability, ATiltedLidarOnOneRobotLeavesTheOthersAndTheMapIntact) {
+  const std::string base = ::testing::TempDir() + "/tsdslam-tilt-" + std::to_string(getpid());
+  std::filesystem::remove_all(base);
+  const std::string run = std::string(TSDSLAM_SOURCE_DIR) + "/deploy/run-sim.sh --scenario " +
+                          TSDSLAM_SOURCE_DIR + "/deploy/worlds/";
+  const std::string env = std::string("TSDSLAM_BIN_DIR=") + TSDSLAM_BIN_DIR + " ";
+  // The fault-free run and the run with r2's LIDAR pitched down, side by side.
+  const std::string command = "(" + env + run + "demo-office.yaml --out " + base + "/clean > " + base +
+                              "-clean.log 2>&1 & " + env + run + "demo-office-tilt.yaml --out " + base +
+                              "/tilt > " + base + "-tilt.log 2>&1; wait)";
+  std::filesystem::create_directories(base);
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  for (const std::string robot : {"r1", "r3"}) {
+    const auto estimate = common::ReadTum(base + "/tilt/" + robot + ".tum");
+    const auto truth = common::ReadTum(base + "/tilt/" + robot + ".gt.tum");
+    const common::AteResult ate = common::AbsoluteTrajectoryError(estimate, truth, false, 0.001);
+    EXPECT_GT(ate.matched, 1000) << robot;
+    EXPECT_LE(ate.rmse_m, 0.05) << robot;
+  }
+  const int clean = slam::CountOccupied(common::ReadMapServer(base + "/clean/map.yaml"));
+  const int tilt = slam::CountOccupied(common::ReadMapServer(base + "/tilt/map.yaml"));
+  ASSERT_GT(clean, 1000);
+  EXPECT_LE(std::abs(tilt - clean), 0.02 * clean) << "occupied cells: " << tilt << " vs " << clean;
 }
 
 }  // namespace

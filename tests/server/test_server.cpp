@@ -37,7 +37,9 @@ class ServerTest : public ::testing::Test {
     server_ = std::make_unique<server::Server>(config);
     server_->start();
   }
-  void TearDown() override { server_->shutdown(); }
+  void TearDown() override {
+    if (server_) server_->shutdown();
+  }
 
   client::ClientConfig clientConfig(int robot) const {
     const auto& rc = scenario_.robots[static_cast<size_t>(robot)];

@@ -1,0 +1,178 @@
+# tsdslam-server settings. Every key is optional: a missing key keeps its default.
+
+server:
+  # DDS domain of all tsdslam traffic
+  domain_id: 0
+  # Cyclone DDS configuration file (deploy/lan.xml, radio.xml, jammed.xml); empty: CYCLONEDDS_URI
+  dds_config_path: ""
+  # per-topic QoS: lan, radio or jammed
+  link_profile: lan
+  # how often changed map tiles are published
+  map_publish_rate_hz: 0.5
+  # poses per sample for robots faster than 25 Hz (0: lan 1, radio/jammed 2)
+  pose_batch: 0
+  # a robot without scans for this long is reported lost; on return it is bridged with odometry
+  silent_after_s: 2
+  # how often robot status is published
+  status_rate_hz: 1
+  # localized scans waiting for integration; beyond this a scan is not integrated (counted)
+  mapping_queue_capacity: 32
+  # wait up to this long for a robot's previous scan to be integrated before localizing its next (0: never)
+  own_integration_wait_ms: 20
+  # robots with a start pose whose first scan comes this soon after the map's first seed it with it
+  founding_window_s: 1
+  # robots not listed below may join by announcing themselves
+  accept_announced_robots: true
+  # a robot joining an existing map integrates after this many accepted registrations in a row
+  join_min_accepted_scans: 3
+  # scans stamped this far after the robot's previous scan are rejected
+  max_stamp_jump_s: 60
+  # map.pgm/.yaml/.png and NAME.tum are written here on shutdown
+  output_dir: tsdslam-out
+  # a snapshot (map, robots, trajectories) is written this often and at shutdown (0: only at shutdown)
+  snapshot_interval_s: 10
+  # where snapshots go (empty: output_dir); restore with tsdslam-server --resume DIR
+  snapshot_dir: ""
+
+# robots known in advance: name, start_pose [x_m, y_m, theta_rad], footprint_half_size_m,
+# slam_enabled. Others announce themselves.
+robots: []
+
+# SLAM core settings
+grid:
+  # edge length of a TSD cell
+  cell_size_m: 0.025
+  # cells per partition side (power of two); partitions are allocated on first touch
+  partition_cells: 32
+  # truncation radius of the signed distance
+  truncation_m: 0.075
+  # inferred distances deeper behind a surface never erase observed free space (keep below half the thinnest wall)
+  thin_wall_depth_m: 0.025
+  # cap of a cell's running-average weight (lower adapts faster to change)
+  max_weight: 32
+
+integration:
+  # returns farther than this are not integrated (they still clear free space)
+  max_range_m: 30
+  # beams without a return clear free space up to this range (0: off)
+  no_return_clear_m: 3
+  # range denoising before integration: beams on each side in a return's line fit (0: off)
+  smoothing_half_window_beams: 3
+  # a fit with a larger RMS residual is a corner or clutter and keeps its ranges
+  smoothing_max_residual_m: 0.02
+
+localizer:
+  # range denoising before matching: beams on each side in a return's line fit (0: off)
+  smoothing_half_window_beams: 3
+  # a fit with a larger RMS residual keeps its ranges
+  smoothing_max_residual_m: 0.02
+  # with odometry, a scan that failed registration is integrated at the prediction unless it contradicts the map
+  integrate_unregistered: true
+  # a search result far from the odometry prediction is checked by ICP from the prediction: inliers lost per squared sigma of distance (0: off)
+  prediction_check_weight: 1
+  # ... done when the search moved the pose more than this many prior sigmas
+  prediction_check_min_sigma: 0
+  # predict the pose from the scans' odometry when present
+  use_odometry: true
+  # scan points farther than this are not matched
+  match_max_range_m: 30
+  # the virtual scan widens the sensor's field of view by this on each side
+  model_fov_margin_rad: 0.35
+  # largest angle between two rays of the virtual scan
+  model_max_increment_rad: 0.00873
+  # smallest angle between two rays of the virtual scan (denser sensors get a sparser model)
+  model_min_increment_rad: 0.00873
+  # scan points entering ICP at most, evenly subsampled (0: all)
+  match_max_points: 600
+  # integrate a scan only after this much translation since the last integrated one
+  integrate_min_translation_m: 0.05
+  # ... or this much rotation (compared as |sin|)
+  integrate_min_rotation_rad: 0.03
+  # pre-align every scan with the correlative search before ICP
+  use_correlative: true
+  # a return ending this much in front of the mapped surface on its bearing contradicts observed free space
+  contradiction_margin_m: 0.3
+  # registration guard: above this fraction of contradicting returns the scan is not trusted (pose = prediction, no integration)
+  guard_max_contradiction_ratio: 0.45
+  # after a guarded scan, integrate again only after this many clean scans in a row (0: guard off)
+  guard_resume_scans: 0
+  # with odometry, ICP from the prediction first and the correlative search only when that fails (faster, less accurate on intel)
+  icp_first: false
+  # with icp_first, also search when ICP matched less than this fraction of the points
+  icp_first_min_inlier_ratio: 0.7
+  # correlative window half-width without odometry
+  no_odometry_window_translation_m: 0.8
+  # correlative window half-angle without odometry
+  no_odometry_window_rotation_rad: 0.45
+  # uncertainty of the prediction without odometry
+  no_odometry_sigma_translation_m: 0.5
+  # uncertainty of the predicted heading without odometry
+  no_odometry_sigma_rotation_rad: 0.3
+  # virtual-scan rays give up after this distance
+  raycast_max_range_m: 30
+
+registration:
+  # ICP iterations at most
+  max_iterations: 40
+  # correspondence distance gate of the first ICP iteration
+  initial_gate_m: 0.15
+  # the gate shrinks to this
+  final_gate_m: 0.06
+  # factor applied to the gate each iteration
+  gate_shrink_per_iteration: 0.8
+  # scale of the Cauchy weight on point-to-line residuals
+  cauchy_scale_m: 0.03
+  # ICP stops when an update moves less than this ...
+  converged_translation_m: 0.0001
+  # ... and turns less than this
+  converged_rotation_rad: 0.0001
+  # expected noise of a point-to-line residual
+  point_sigma_m: 0.02
+  # uncertainty of the odometry prediction (decides unconstrained directions)
+  prior_sigma_translation_m: 0.05
+  # uncertainty of the odometry heading
+  prior_sigma_rotation_rad: 0.03
+  # a translation direction seen by less point information than this many facing matches keeps the guess (0: off)
+  degenerate_min_points: 0
+  # how firmly the guess is kept along such a degenerate direction
+  degenerate_sigma_m: 0.005
+  # a registration with fewer inliers is judged failed (not integrated)
+  min_inliers: 20
+  # ... or with a smaller fraction of the scan matched
+  min_inlier_ratio: 0.1
+  # ... or with a larger point-to-line RMS
+  max_rms_m: 0.08
+
+correlative:
+  # search half-width around the odometry prediction
+  window_translation_m: 0.3
+  # search half-angle around the predicted heading
+  window_rotation_rad: 0.17
+  # coarse search step (and likelihood kernel width)
+  coarse_step_m: 0.08
+  # coarse angular step
+  coarse_step_rad: 0.025
+  # fine search step
+  fine_step_m: 0.02
+  # fine angular step
+  fine_step_rad: 0.005
+  # coarse candidates refined at the fine level
+  candidates: 3
+  # scan points used by the search at most (evenly subsampled)
+  max_points: 180
+  # prior towards the prediction: translation sigma
+  prior_sigma_translation_m: 0.1
+  # prior towards the prediction: heading sigma
+  prior_sigma_rotation_rad: 0.05
+  # score lost per squared sigma away from the prediction
+  prior_weight: 0.01
+
+occupancy:
+  # cells with less weight stay unknown in the exported grid
+  min_weight: 0
+
+footprint:
+  # beams ending this close in front of another robot count as hitting it
+  margin_m: 0.15
+  # half-size of each robot's square footprint
+  robot_half_size_m: 0.3
