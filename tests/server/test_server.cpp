@@ -236,5 +236,35 @@ TEST_F(ServerTest, RejectsAndCountsBadScans) {
   }
 }
 
+TEST_F(ServerTest, ALateMapSubscriberRebuildsTheWholeMap) {
+  client::RobotClient a(clientConfig(0));
+  ASSERT_TRUE(a.waitForServer(10.0));
+  sim::RobotSimulator sim(scenario_, 0);
+  client::PoseUpdate pose;
+  for (int k = 0; k < 150; ++k) {
+    auto s = sim.next();
+    ASSERT_TRUE(s);
+    ASSERT_TRUE(SendAndWait(a, s->scan, &pose));
+  }
+  ASSERT_TRUE(server_->waitUntilIdle(5.0));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));  // two publish rounds at 2 Hz
+  const slam::OccupancyGrid truth = server_->exportMap();
+  // Joins after the map was published: transient-local tiles reach it anyway.
+  client::MapClient viewer(0, "", "lan");
+  slam::OccupancyGrid rebuilt;
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while (Clock::now() < deadline) {
+    viewer.poll();
+    rebuilt = viewer.map();
+    if (slam::CountOccupied(rebuilt) == slam::CountOccupied(truth)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(viewer.rejectedTiles(), 0);
+  EXPECT_GT(viewer.tileCount(), 20);
+  EXPECT_EQ(slam::CountOccupied(rebuilt), slam::CountOccupied(truth));
+  EXPECT_NEAR(rebuilt.origin_m.x(), truth.origin_m.x(), 1e-6);
+  EXPECT_NEAR(rebuilt.origin_m.y(), truth.origin_m.y(), 1e-6);
+}
+
 }  // namespace
 }  // namespace tsdslam

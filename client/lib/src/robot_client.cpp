@@ -7,6 +7,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "tsdslam/common/range_codec.hpp"
 #include "tsdslam/dds/qos.hpp"
 #include "tsdslam/dds/wire.hpp"
 
@@ -209,6 +210,80 @@ void RobotClient::receiveLoop() {
       }
     });
   }
+}
+
+struct MapClient::Dds {
+  Dds(uint32_t domain, const std::string& config, dds::LinkProfile p)
+      : participant({domain, config}),
+        tile_topic(participant),
+        info_topic(participant),
+        tiles(participant.get(), tile_topic, dds::MapTileQos(p)),
+        infos(participant.get(), info_topic, dds::MapInfoQos(p)) {}
+  dds::Participant participant;
+  dds::Topic<tsdslam_wire_MapTile> tile_topic;
+  dds::Topic<tsdslam_wire_MapInfo> info_topic;
+  dds::Reader<tsdslam_wire_MapTile> tiles;
+  dds::Reader<tsdslam_wire_MapInfo> infos;
+};
+
+MapClient::MapClient(uint32_t domain_id, const std::string& dds_config, const std::string& link_profile)
+    : dds_(std::make_unique<Dds>(domain_id, dds_config, dds::ParseLinkProfile(link_profile))) {}
+MapClient::~MapClient() = default;
+
+int MapClient::poll() {
+  dds_->infos.takeEach([&](const tsdslam_wire_MapInfo& info, const dds_sample_info_t&) {
+    if (std::isfinite(info.resolution_m) && info.resolution_m > 0.0f && info.tile_cells > 0 &&
+        info.tile_cells <= 256) {
+      resolution_m_ = info.resolution_m;
+      tile_cells_ = info.tile_cells;
+    }
+  });
+  int taken = 0;
+  dds_->tiles.takeEach([&](const tsdslam_wire_MapTile& t, const dds_sample_info_t&) {
+    // Until map info arrives, assume the tile carries n x n cells (n = sqrt of its size).
+    if (t.encoding != tsdslam_wire_CELLS_RLE || t.cells._buffer == nullptr) {
+      ++rejected_;
+      return;
+    }
+    int n = tile_cells_;
+    if (n == 0) n = 32;
+    const common::DecodeCellsResult d = common::DecodeCellsRle(t.cells._buffer, t.cells._length, n * n);
+    if (!d.ok) {
+      ++rejected_;
+      return;
+    }
+    Tile& tile = tiles_[{t.tx, t.ty}];
+    if (t.version >= tile.version) tile = {t.version, d.cells};
+    ++taken;
+  });
+  return taken;
+}
+
+int MapClient::tileCount() const { return static_cast<int>(tiles_.size()); }
+
+slam::OccupancyGrid MapClient::map() const {
+  slam::OccupancyGrid grid;
+  if (tiles_.empty()) return grid;
+  const int n = tile_cells_ > 0 ? tile_cells_ : 32;
+  int tx0 = tiles_.begin()->first.first, tx1 = tx0, ty0 = tiles_.begin()->first.second, ty1 = ty0;
+  for (const auto& [key, tile] : tiles_) {
+    tx0 = std::min(tx0, key.first);
+    tx1 = std::max(tx1, key.first);
+    ty0 = std::min(ty0, key.second);
+    ty1 = std::max(ty1, key.second);
+  }
+  grid.resolution_m = resolution_m_ > 0.0f ? resolution_m_ : 0.025;
+  grid.width = (tx1 - tx0 + 1) * n;
+  grid.height = (ty1 - ty0 + 1) * n;
+  grid.origin_m = Eigen::Vector2d(tx0 * n * grid.resolution_m, ty0 * n * grid.resolution_m);
+  grid.cells.assign(static_cast<size_t>(grid.width) * grid.height, slam::OccupancyGrid::kUnknown);
+  for (const auto& [key, tile] : tiles_) {
+    const int ox = (key.first - tx0) * n, oy = (key.second - ty0) * n;
+    for (int y = 0; y < n; ++y) {
+      for (int x = 0; x < n; ++x) grid.at(ox + x, oy + y) = tile.cells[static_cast<size_t>(y) * n + x];
+    }
+  }
+  return grid;
 }
 
 struct CommandClient::Dds {

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -21,6 +22,7 @@
 #include <Eigen/Core>
 
 #include "tsdslam/slam/pose2.hpp"
+#include "tsdslam/slam/occupancy_grid.hpp"
 #include "tsdslam/slam/scan.hpp"
 
 namespace tsdslam::client {
@@ -112,6 +114,35 @@ class RobotClient {
   std::vector<double> window_latencies_s_;
   std::atomic<bool> running_{true};
   std::thread thread_;
+};
+
+/// The shared occupancy map, assembled from the server's map tiles (opt-in: it costs the
+/// robot's downlink). Tiles are reliable and transient local, so a client that starts late
+/// still receives the newest version of every tile. Malformed tiles are dropped and counted.
+class MapClient {
+ public:
+  MapClient(uint32_t domain_id, const std::string& dds_config, const std::string& link_profile);
+  ~MapClient();
+  MapClient(const MapClient&) = delete;
+  MapClient& operator=(const MapClient&) = delete;
+  /// Takes the tiles that arrived since the last call; returns how many.
+  int poll();
+  /// The map assembled so far (cell (0, 0) at the map origin; unknown where no tile came).
+  slam::OccupancyGrid map() const;
+  int tileCount() const;
+  int rejectedTiles() const { return rejected_; }
+
+ private:
+  struct Dds;
+  std::unique_ptr<Dds> dds_;
+  struct Tile {
+    uint32_t version = 0;
+    std::vector<int8_t> cells;
+  };
+  std::map<std::pair<int, int>, Tile> tiles_;
+  float resolution_m_ = 0.0f;
+  int tile_cells_ = 0;
+  int rejected_ = 0;
 };
 
 /// Operator commands to the server (start / stop SLAM for a robot, set its pose, save the map).
