@@ -16,6 +16,7 @@
 
 #include "tsdslam/client/robot_client.hpp"
 #include "tsdslam/common/carmen_log.hpp"
+#include "tsdslam/common/map_io.hpp"
 #include "tsdslam/common/trajectory_io.hpp"
 #include "tsdslam/sim/robot_simulator.hpp"
 #include "tsdslam/sim/scenario.hpp"
@@ -66,6 +67,8 @@ int main(int argc, char** argv) {
   int domain = 0;
   double silence_at_s = -1.0, silence_for_s = 0.0;
   bool adaptive = false;
+  std::string map_out;
+  double map_wait_s = 10.0;
   double min_rate_hz = 2.0;
   bool no_odom = false, quiet = false, lockstep = false, raw_ranges = false, slam_off = false;
   app.add_option("--id", id, "robot name, 1-31 characters of [A-Za-z0-9_-]")->required();
@@ -86,6 +89,8 @@ int main(int argc, char** argv) {
   app.add_option("--wait-server", wait_server_s, "seconds to wait for the server before giving up");
   app.add_option("--linger", linger_s, "seconds to wait for the last poses after the last scan");
   app.add_flag("--no-odom", no_odom, "do not send odometry");
+  app.add_option("--map-out", map_out, "subscribe to the shared map (costs downlink) and write PREFIX.pgm/.yaml at the end");
+  app.add_option("--map-wait", map_wait_s, "with --map-out: seconds to keep receiving tiles after the last scan");
   app.add_flag("--adaptive", adaptive, "with --sim: adapt the scan rate to the link (fewer scans when poses come back late or not at all)");
   app.add_option("--min-rate", min_rate_hz, "with --adaptive: the floor of the scan rate (Hz)");
   app.add_option("--silence-at", silence_at_s, "with --sim: stop sending at this scenario time (a radio blackout) ...");
@@ -147,6 +152,8 @@ int main(int argc, char** argv) {
     if (!start_pose_text.empty()) cc.T_map_sensor_start = ParsePose(start_pose_text);
 
     client::RobotClient robot(cc);
+    std::unique_ptr<client::MapClient> map_client;
+    if (!map_out.empty()) map_client = std::make_unique<client::MapClient>(cc.domain_id, cc.dds_config, cc.link_profile);
     std::mutex mutex;
     std::map<uint32_t, common::StampedPose> poses;  // by scan seq
     std::atomic<uint32_t> last_answered{0};
@@ -201,6 +208,7 @@ int main(int argc, char** argv) {
         if (!s) break;
         if (no_odom) s->scan.T_odom_sensor.reset();
         if (silence_at_s >= 0.0 && t >= silence_at_s && t < silence_at_s + silence_for_s) continue;
+        if (map_client) map_client->poll();
         if (adaptive) {
           if (robot.offerScan(s->scan)) ++sent;
         } else {
@@ -215,6 +223,19 @@ int main(int argc, char** argv) {
                               std::chrono::duration<double>(linger_s));
     while (std::chrono::steady_clock::now() < deadline && !(any_answer && last_answered + 1 >= sent)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (map_client) {
+      const auto map_deadline = std::chrono::steady_clock::now() +
+                                std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>(map_wait_s));
+      while (std::chrono::steady_clock::now() < map_deadline && !g_stop) {
+        map_client->poll();
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      const slam::OccupancyGrid map = map_client->map();
+      if (map.width > 0) common::WriteMapServer(map_out, map);
+      std::printf("%s: map of %d tiles received (%d rejected)\n", id.c_str(), map_client->tileCount(),
+                  map_client->rejectedTiles());
     }
     common::Trajectory trajectory;
     {

@@ -37,6 +37,7 @@ while [ $# -gt 0 ]; do
     --scenario) scenario="${2:?}"; shift 2 ;;
     --burst) burst="${2:?}"; shift 2 ;;
     --latency) latency="${2:?}"; shift 2 ;;
+    --check-tiles) check_tiles=1; shift ;;
     -h|--help) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run-link.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -140,6 +141,9 @@ robot_args=(--id "$robot" --sim "$scenario" --robot "$robot" --profile "$profile
             --trajectory "$out/$robot.tum" --ground-truth "$out/$robot.gt.tum"
             --wait-server 30 --linger 3)
 [ -z "$duration" ] || robot_args+=(--duration "$duration")
+# --check-tiles: the robot also assembles the shared map from the tiles (costs downlink) for 10 s
+# after its last scan; result.json compares it with the server's final map.
+[ "${check_tiles:-0}" = 0 ] || robot_args+=(--map-out "$out/robot-map" --map-wait 10)
 t_start=$(date +%s.%N)
 ${bot_exec[@]+"${bot_exec[@]}"} env CYCLONEDDS_URI="file://$out/dds-robot.xml" TSDSLAM_PEER="$srv_ip" \
   "$bin/tsdslam-robot" "${robot_args[@]}" > "$out/$robot.log" 2>&1 &
@@ -235,6 +239,24 @@ r["run_s"] = round(wall, 1)
 r["uplink_kbit_s"] = round(int(up_bytes) * 8 / wall / 1e3, 1) if wall > 0 and rate != "none" else None
 r["downlink_kbit_s"] = round(int(down_bytes) * 8 / wall / 1e3, 1) if wall > 0 and rate != "none" else None
 r["rate_bit_s"] = int(rate_bps) if rate != "none" else None
+def occupied(path):
+    try:
+        data = open(path, "rb").read()
+    except OSError:
+        return None
+    fields, pos = [], 0
+    while len(fields) < 4:  # P5 width height maxval, then one whitespace byte
+        while data[pos:pos + 1].isspace(): pos += 1
+        if data[pos:pos + 1] == b"#":
+            pos = data.index(b"\n", pos) + 1
+            continue
+        start = pos
+        while not data[pos:pos + 1].isspace(): pos += 1
+        fields.append(data[start:pos])
+    return data[pos + 1:].count(0)
+robot_occ, server_occ = occupied(f"{out}/robot-map.pgm"), occupied(f"{out}/server/map.pgm")
+if robot_occ is not None and server_occ:
+    r["tiles_occupied_ratio"] = round(robot_occ / server_occ, 4)
 json.dump(r, open(f"{out}/result.json", "w"), indent=1)
 print(json.dumps(r))
 ok = r["ate_rmse_m"] is not None and received > 0

@@ -45,14 +45,15 @@ struct LinkRun {
   std::string json;
 };
 
-LinkRun RunLink(const std::string& rate, int loss) {
+LinkRun RunLink(const std::string& rate, int loss, bool check_tiles = false) {
   LinkRun run;
   run.dir = ::testing::TempDir() + "/tsdslam-jammed-" + std::to_string(getpid()) + "-" +
             (rate == "none" ? std::string("reference") : rate + "-" + std::to_string(loss));
   std::filesystem::remove_all(run.dir);
   std::filesystem::create_directories(run.dir);
   const std::string command = "TSDSLAM_BIN_DIR=" + kBin + " " + kRepo + "/deploy/jammed/run-link.sh --rate " +
-                              rate + " --loss " + std::to_string(loss) + " --profile radio --out " + run.dir +
+                              rate + " --loss " + std::to_string(loss) + " --profile radio" +
+                              (check_tiles ? " --check-tiles" : "") + " --out " + run.dir +
                               " > " + run.dir + "/run.stdout 2> " + run.dir + "/run.stderr";
   const int status = std::system(command.c_str());
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -65,7 +66,7 @@ LinkRun RunLink(const std::string& rate, int loss) {
 // once.
 TEST(JammedLink, At256kbit10PercentLossPoseRateAndErrorHold) {
   // The constrained run first: when the machine cannot do it, the reference is not needed.
-  const LinkRun jammed = RunLink("256kbit", 10);
+  const LinkRun jammed = RunLink("256kbit", 10, /*check_tiles=*/true);
   if (jammed.exit_code == 77) {
     std::string why = jammed.stderr_text;
     const size_t at = why.find("skipping:");
@@ -84,6 +85,11 @@ TEST(JammedLink, At256kbit10PercentLossPoseRateAndErrorHold) {
   const auto rate = JsonNumber(jammed.json, "pose_rate_hz");
   ASSERT_TRUE(rate) << jammed.json;
   EXPECT_GE(*rate, 10.0) << "files in " << jammed.dir << "\n" << jammed.json;
+  // Known open problem (issue 4): over the namespace link the robot's map subscriber receives
+  // no tiles (on loopback it rebuilds the whole map: ServerTest.ALateMapSubscriberRebuilds...).
+  // Reported, not asserted, until that is fixed.
+  const auto tiles = JsonNumber(jammed.json, "tiles_occupied_ratio");
+  RecordProperty("tiles_occupied_ratio", tiles ? std::to_string(*tiles) : std::string("none"));
   const auto sent = JsonNumber(jammed.json, "scans_sent");
   ASSERT_TRUE(sent);
   EXPECT_GT(*sent, 1000) << "the robot did not run its whole scenario";
