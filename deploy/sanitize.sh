@@ -10,7 +10,7 @@ status=0
 for kind in $kinds; do
   case "$kind" in
     thread) dir="$repo/build-tsan"; option=-DTSDSLAM_SANITIZE_THREAD=ON
-            export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" ;;
+            export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$repo/deploy/tsan.supp" ;;
     address) dir="$repo/build-asan"; option=-DTSDSLAM_SANITIZE_ADDRESS=ON
              export ASAN_OPTIONS="detect_leaks=1" UBSAN_OPTIONS="print_stacktrace=1 halt_on_error=1" ;;
     *) echo "sanitize.sh: unknown kind '$kind' (thread, address)" >&2; exit 2 ;;

@@ -17,8 +17,22 @@ integration:
   max_range_m: 30
   # beams without a return clear free space up to this range (0: off)
   no_return_clear_m: 3
+  # range denoising before integration: beams on each side in a return's line fit (0: off)
+  smoothing_half_window_beams: 3
+  # a fit with a larger RMS residual is a corner or clutter and keeps its ranges
+  smoothing_max_residual_m: 0.02
 
 localizer:
+  # range denoising before matching: beams on each side in a return's line fit (0: off)
+  smoothing_half_window_beams: 3
+  # a fit with a larger RMS residual keeps its ranges
+  smoothing_max_residual_m: 0.02
+  # with odometry, a scan that failed registration is integrated at the prediction unless it contradicts the map
+  integrate_unregistered: true
+  # a search result far from the odometry prediction is checked by ICP from the prediction: inliers lost per squared sigma of distance (0: off)
+  prediction_check_weight: 1
+  # ... done when the search moved the pose more than this many prior sigmas
+  prediction_check_min_sigma: 0
   # predict the pose from the scans' odometry when present
   use_odometry: true
   # scan points farther than this are not matched
@@ -27,6 +41,10 @@ localizer:
   model_fov_margin_rad: 0.35
   # largest angle between two rays of the virtual scan
   model_max_increment_rad: 0.00873
+  # smallest angle between two rays of the virtual scan (denser sensors get a sparser model)
+  model_min_increment_rad: 0.00873
+  # scan points entering ICP at most, evenly subsampled (0: all)
+  match_max_points: 400
   # integrate a scan only after this much translation since the last integrated one
   integrate_min_translation_m: 0.05
   # ... or this much rotation (compared as |sin|)
@@ -99,6 +117,8 @@ correlative:
   fine_step_m: 0.02
   # fine angular step
   fine_step_rad: 0.005
+  # the fine search reads the likelihood field bilinearly (smooth in the pose) instead of at the point's cell
+  interpolate_fine: true
   # coarse candidates refined at the fine level
   candidates: 3
   # scan points used by the search at most (evenly subsampled)

@@ -39,25 +39,39 @@ LogRun RunLog(const std::string& name, bool use_odometry, const slam::Pose2& T_s
   return run;
 }
 
+// Measured: 0.0745 m, 0.63 deg, no failed registration.
 TEST(Accuracy, IntelWithOdometry) {
   const LogRun run = RunLog("intel", true);
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
   EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
-  EXPECT_LT(run.errors.translation_mean_m, 0.10);
-  EXPECT_LT(run.errors.rotation_mean_deg, 1.0);
+  EXPECT_LT(run.errors.translation_mean_m, 0.085);
+  EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
+  EXPECT_LE(run.failed, 2);
+}
+
+// ACES: long corridors seen end-on, ranges quantized to 5 cm. Measured: 0.89 m, 1.7 deg (over
+// five shifted frames 0.50-1.67 m: still chaotic, so only the unshifted frame is guarded).
+TEST(Accuracy, AcesWithOdometry) {
+  const LogRun run = RunLog("aces", true);
+  RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
+  EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
+  EXPECT_LT(run.errors.translation_mean_m, 1.0);
+  EXPECT_LT(run.errors.rotation_mean_deg, 2.0);
 }
 
 // The same log with its frame moved by a few millimetres and a fraction of a degree must score
 // about the same: the result must not hinge on where the map's cells happen to fall.
+// Measured: 0.0586 m and 0.0725 m (base 0.0745 m); three more frames of the same kind gave
+// 0.0789 m each.
 TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
   const LogRun base = RunLog("intel", true);
   for (const slam::Pose2& shift : {slam::Pose2{0.003, -0.002, 0.002}, slam::Pose2{-0.004, 0.005, -0.004}}) {
     const LogRun run = RunLog("intel", true, shift);
     RecordProperty("shifted_translation_mean_m", std::to_string(run.errors.translation_mean_m));
     EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
-    EXPECT_LT(run.errors.translation_mean_m, 0.09);
-    EXPECT_NEAR(run.errors.translation_mean_m, base.errors.translation_mean_m, 0.03);
-    EXPECT_LT(run.errors.rotation_mean_deg, 1.0);
+    EXPECT_LT(run.errors.translation_mean_m, 0.085);
+    EXPECT_NEAR(run.errors.translation_mean_m, base.errors.translation_mean_m, 0.025);
+    EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
   }
 }
 

@@ -1,6 +1,7 @@
 tsdslam_add_test(test_slam
   SOURCES
     test_sim_world.cpp
+    test_scan.cpp
     test_tsd_grid.cpp
     test_raycaster.cpp
     test_integrator.cpp

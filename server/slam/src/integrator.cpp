@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "tsdslam/slam/fast_math.hpp"
@@ -14,6 +15,8 @@ std::string IntegrationConfig::validate() const {
     why << "max_range_m " << max_range_m << " outside (0, 1000)";
   } else if (!(no_return_clear_m >= 0.0 && no_return_clear_m <= max_range_m)) {
     why << "no_return_clear_m " << no_return_clear_m << " outside [0, max_range_m]";
+  } else if (smoothing_half_window_beams < 0 || !(smoothing_max_residual_m > 0.0)) {
+    why << "smoothing_half_window_beams must be >= 0 and smoothing_max_residual_m positive";
   }
   return why.str();
 }
@@ -24,9 +27,15 @@ constexpr float kTwoPi = 6.28318530718f;
 // Cap on the sub-rays per beam gap; beyond it the gap is wider than 16 cells, which only happens
 // at ranges where integration stops anyway.
 constexpr int kMaxSubRays = 16;
+// Largest gap, in cells, left between neighbouring rays (beams or sub-rays) before another
+// sub-ray is added between them.
+constexpr double kSubRaySpacing = 0.5;
 // Incidence (|cos| of the angle between ray and surface normal) below which two neighbouring
 // returns count as different surfaces, and the floor of the incidence factor and weight.
 constexpr float kMinIncidence = 0.25f;
+// A cell whose distance along the ray exceeds this many times its distance across it is placed
+// by the series of atan around the ray's bearing (|x| < 0.2).
+constexpr float kSeriesMinRatio = 5.0f;
 
 class PassIntegrator {
  public:
@@ -71,10 +80,11 @@ class PassIntegrator {
 
   // Walks the cells of the ray from the sensor, direction angle_map, up to length_m, and
   // updates each cell once per pass with its own projective distance (Eq. 1-4).
-  void walkRay(double angle_map, double length_m) {
+  void walkRay(double angle_map, double length_m, double start_m = 0.0) {
     const double cell = grid_.cellSize();
     const double dx = std::cos(angle_map), dy = std::sin(angle_map);
-    const double gx = origin_.x() / cell, gy = origin_.y() / cell;
+    if (start_m >= length_m) return;
+    const double gx = (origin_.x() + start_m * dx) / cell, gy = (origin_.y() + start_m * dy) / cell;
     int ix = static_cast<int>(std::floor(gx)), iy = static_cast<int>(std::floor(gy));
     const int step_x = dx > 0 ? 1 : -1, step_y = dy > 0 ? 1 : -1;
     const double inf = std::numeric_limits<double>::infinity();
@@ -82,9 +92,14 @@ class PassIntegrator {
     const double t_delta_y = dy != 0 ? std::abs(1.0 / dy) : inf;
     double t_max_x = dx != 0 ? ((ix + (step_x > 0 ? 1 : 0)) - gx) / dx : inf;
     double t_max_y = dy != 0 ? ((iy + (step_y > 0 ? 1 : 0)) - gy) / dy : inf;
-    const double length_cells = length_m / cell;
+    const double length_cells = (length_m - start_m) / cell;
+    // The ray's bearing relative to the first beam, in [0, 2 pi): a cell beside the ray is then
+    // placed by its small angular offset from the ray instead of a full atan2.
+    float ray_rel = static_cast<float>(angle_map) - heading0_;
+    ray_rel -= kTwoPi * std::floor(ray_rel / kTwoPi);
+    const RayFrame ray{static_cast<float>(dx), static_cast<float>(dy), ray_rel};
     while (true) {
-      updateCell(ix, iy);
+      updateCell(ix, iy, ray);
       if (t_max_x < t_max_y) {
         if (t_max_x > length_cells) break;
         t_max_x += t_delta_x;
@@ -134,17 +149,40 @@ class PassIntegrator {
   // (and its gradient, the normal) follows the surface instead of forming per-beam sectors.
   // Between a return and anything else (a depth edge, a no-return, an excluded beam) the nearer
   // return rules: a ray grazing a wall never carves free space into it.
-  void updateCell(int ix, int iy) {
+  struct RayFrame {
+    float dx, dy;  // unit direction of the ray
+    float rel;     // its bearing from the first beam, [0, 2 pi)
+  };
+
+  void updateCell(int ix, int iy, const RayFrame& ray) {
     const int shift = grid_.shift();
     const int px = ix >> shift, py = iy >> shift;
-    const TsdGrid::Partition* existing = grid_.partition(px, py);
+    // The cells of a ray come partition by partition: look the partition up once per run.
+    if (px != cached_px_ || py != cached_py_) {
+      cached_px_ = px;
+      cached_py_ = py;
+      cached_ = grid_.partition(px, py);
+    }
+    const TsdGrid::Partition* existing = cached_;
     const int local = grid_.localIndex(ix, iy);
     if (existing != nullptr && existing->stamp[local] == pass_) return;
 
     const Eigen::Vector2d c = grid_.cellCenter(ix, iy) - origin_;
-    const float dist = static_cast<float>(c.norm());
-    float rel = FastAtan2(static_cast<float>(c.y()), static_cast<float>(c.x())) - heading0_;
-    rel -= kTwoPi * std::floor(rel / kTwoPi);  // [0, 2 pi)
+    const float cx = static_cast<float>(c.x()), cy = static_cast<float>(c.y());
+    const float along = ray.dx * cx + ray.dy * cy, across = ray.dx * cy - ray.dy * cx;
+    const float dist = std::sqrt(along * along + across * across);
+    float rel;
+    if (along > kSeriesMinRatio * std::abs(across)) {
+      // Offset of the cell from the ray: atan(x), |x| < 1 / kSeriesMinRatio, by its series
+      // (error below x^9 / 9 < 3e-8 rad).
+      const float x = across / along, x2 = x * x;
+      rel = ray.rel + x * (1.0f - x2 * (1.0f / 3.0f - x2 * (0.2f - x2 * (1.0f / 7.0f))));
+      if (rel < 0.0f) rel += kTwoPi;
+      else if (rel >= kTwoPi) rel -= kTwoPi;
+    } else {
+      rel = FastAtan2(cy, cx) - heading0_;
+      rel -= kTwoPi * std::floor(rel / kTwoPi);  // [0, 2 pi)
+    }
     float u = rel * inv_increment_;
     if (!full_circle_ && u > static_cast<float>(beam_count_ - 1) + 0.5f) {
       // Past the last beam, or just below the first one (negative angle, wrapped).
@@ -203,6 +241,7 @@ class PassIntegrator {
     TsdGrid::Partition* p = const_cast<TsdGrid::Partition*>(existing);
     if (p == nullptr) {
       p = &grid_.partitionForWrite(px, py);
+      cached_ = p;
       ++partitions_allocated_;
     }
     p->stamp[local] = pass_;
@@ -244,14 +283,25 @@ class PassIntegrator {
   std::vector<float> pair_cos_;
   int cells_updated_ = 0;
   int partitions_allocated_ = 0;
+  // Last partition looked up by updateCell (nullptr: not allocated yet).
+  int cached_px_ = std::numeric_limits<int>::min(), cached_py_ = std::numeric_limits<int>::min();
+  const TsdGrid::Partition* cached_ = nullptr;
 };
 
 }  // namespace
 
-IntegrationResult Integrate(TsdGrid& grid, const LaserScan& scan, const Pose2& T_map_sensor,
+IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose2& T_map_sensor,
                             const IntegrationConfig& config,
                             const std::vector<uint8_t>* beam_excluded) {
   IntegrationResult result;
+  LaserScan smoothed;
+  if (config.smoothing_half_window_beams > 0) {
+    smoothed.stamp_s = raw_scan.stamp_s;
+    smoothed.geometry = raw_scan.geometry;
+    smoothed.ranges_m = SmoothRanges(raw_scan, config.smoothing_half_window_beams,
+                                     config.smoothing_max_residual_m);
+  }
+  const LaserScan& scan = config.smoothing_half_window_beams > 0 ? smoothed : raw_scan;
   const ScanGeometry& g = scan.geometry;
   const int n = g.beam_count;
   if (static_cast<int>(scan.ranges_m.size()) != n || n == 0) return result;
@@ -284,9 +334,21 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& scan, const Pose2& T
     const double len_next = walk_length(next);
     if (len_next <= 0.0) continue;
     const double len = std::min(len_i, len_next);
-    const int sub = std::min(kMaxSubRays, static_cast<int>(std::ceil(len * g.angle_increment_rad / cell)));
+    // Binary subdivision of the gap: the rays of level l (2^l rays per gap) are 2^-l of the beam
+    // increment apart, and a ray first added at level l starts only where level l - 1 leaves
+    // more than kSubRaySpacing cells between its rays (near the sensor the beams already cover
+    // every cell, so walking there again is wasted work).
+    const double spacing_at_end = len * std::abs(g.angle_increment_rad) / cell;
+    int levels = 0;
+    while ((1 << levels) < kMaxSubRays && spacing_at_end / (1 << levels) > kSubRaySpacing) ++levels;
+    const int sub = 1 << levels;
     for (int j = 1; j < sub; ++j) {
-      pass.walkRay(angle_i + g.angle_increment_rad * j / sub, len);
+      int level = levels;
+      for (int jj = j; (jj & 1) == 0; jj >>= 1) --level;
+      // Where the rays of level - 1 are kSubRaySpacing cells apart, less a margin of two cells.
+      const double start = std::max(0.0, kSubRaySpacing * cell * (1 << (level - 1)) /
+                                             std::abs(g.angle_increment_rad) - 2.0 * cell);
+      pass.walkRay(angle_i + g.angle_increment_rad * j / sub, len, start);
     }
   }
   result.cells_updated = pass.cellsUpdated();

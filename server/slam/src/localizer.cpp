@@ -4,19 +4,25 @@
 #include <cmath>
 #include <sstream>
 
+#include "tsdslam/slam/fast_math.hpp"
+
 namespace tsdslam::slam {
 
 std::string LocalizerConfig::validate() const {
   std::ostringstream why;
   const std::string reg = registration.validate();
   if (!reg.empty()) why << "registration: " << reg;
+  else if (!(prediction_check_weight >= 0.0 && prediction_check_min_sigma >= 0.0)) why << "prediction_check_weight and prediction_check_min_sigma must be >= 0";
   else if (!(match_max_range_m > 0.0)) why << "match_max_range_m must be positive";
+  else if (smoothing_half_window_beams < 0 || !(smoothing_max_residual_m > 0.0)) why << "smoothing_half_window_beams must be >= 0 and smoothing_max_residual_m positive";
   else if (!(model_fov_margin_rad >= 0.0)) why << "model_fov_margin_rad must be >= 0";
   else if (!(contradiction_margin_m > 0.0)) why << "contradiction_margin_m must be positive";
   else if (!(guard_max_contradiction_ratio > 0.0 && guard_max_contradiction_ratio <= 1.0))
     why << "guard_max_contradiction_ratio must be in (0, 1]";
   else if (guard_resume_scans < 0) why << "guard_resume_scans must be >= 0";
   else if (!(model_max_increment_rad > 0.0)) why << "model_max_increment_rad must be positive";
+  else if (!(model_min_increment_rad >= 0.0 && model_min_increment_rad <= model_max_increment_rad)) why << "model_min_increment_rad outside [0, model_max_increment_rad]";
+  else if (match_max_points < 0) why << "match_max_points must be >= 0";
   else if (!(raycast.max_range_m > 0.0)) why << "raycast.max_range_m must be positive";
   else if (!(icp_first_min_inlier_ratio >= 0.0 && icp_first_min_inlier_ratio <= 1.0)) why << "icp_first_min_inlier_ratio outside [0, 1]";
   return why.str();
@@ -32,7 +38,8 @@ void Localizer::setPose(const Pose2& T_map_sensor) {
 
 ScanGeometry Localizer::modelGeometry(const ScanGeometry& sensor) const {
   ScanGeometry g = sensor;
-  const double increment = std::min(sensor.angle_increment_rad, config_.model_max_increment_rad);
+  const double increment = std::max(config_.model_min_increment_rad,
+                                    std::min(sensor.angle_increment_rad, config_.model_max_increment_rad));
   double fov = sensor.angle_increment_rad * (sensor.beam_count - 1) + 2.0 * config_.model_fov_margin_rad;
   if (fov >= 2.0 * M_PI - increment || sensor.isFullCircle()) {
     g.beam_count = static_cast<int>(std::ceil(2.0 * M_PI / increment));
@@ -68,7 +75,7 @@ double ContradictionRatio(const TsdGrid& grid, const LaserScan& scan, const Pose
     const double a = scan.geometry.angleOf(i);
     const double r = scan.ranges_m[static_cast<size_t>(i)];
     const Eigen::Vector2d q = R * Eigen::Vector2d(r * std::cos(a), r * std::sin(a)) + t;
-    const long j = std::lround((WrapAngle(std::atan2(q.y(), q.x()) - g.angle_min_rad)) / g.angle_increment_rad);
+    const long j = std::lround((WrapAngle(FastAtan2(static_cast<float>(q.y()), static_cast<float>(q.x())) - g.angle_min_rad)) / g.angle_increment_rad);
     if (j < 0 || j >= static_cast<long>(model.hits.size())) continue;
     const RayHit& hit = model.hits[static_cast<size_t>(j)];
     if (!hit.hit) continue;
@@ -81,6 +88,13 @@ double ContradictionRatio(const TsdGrid& grid, const LaserScan& scan, const Pose
     if (std::isfinite(d) && d >= free_tsd) ++contradicting;
   }
   return returns == 0 ? 0.0 : static_cast<double>(contradicting) / returns;
+}
+
+// Squared Mahalanobis distance of T_map_sensor from the prediction under the registration prior.
+double PredictionDistance2(const Pose2& guess, const Pose2& T_map_sensor, const RegistrationConfig& rc) {
+  const Pose2 d = Between(guess, T_map_sensor);
+  return (d.x * d.x + d.y * d.y) / (rc.prior_sigma_translation_m * rc.prior_sigma_translation_m) +
+         d.theta * d.theta / (rc.prior_sigma_rotation_rad * rc.prior_sigma_rotation_rad);
 }
 
 }  // namespace
@@ -109,7 +123,21 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
     return result;
   }
 
-  const std::vector<Eigen::Vector2d> points = ScanToPoints(scan, config_.match_max_range_m);
+  std::vector<Eigen::Vector2d> points;
+  if (config_.smoothing_half_window_beams > 0) {
+    LaserScan smoothed;
+    smoothed.geometry = scan.geometry;
+    smoothed.ranges_m = SmoothRanges(scan, config_.smoothing_half_window_beams, config_.smoothing_max_residual_m);
+    points = ScanToPoints(smoothed, config_.match_max_range_m);
+  } else {
+    points = ScanToPoints(scan, config_.match_max_range_m);
+  }
+  if (config_.match_max_points > 0 && static_cast<int>(points.size()) > config_.match_max_points) {
+    const size_t stride = (points.size() + config_.match_max_points - 1) / config_.match_max_points;
+    size_t kept = 0;
+    for (size_t i = 0; i < points.size(); i += stride) points[kept++] = points[i];
+    points.resize(kept);
+  }
   const VirtualScan model = Raycast(grid, guess, modelGeometry(scan.geometry), config_.raycast);
   RegistrationConfig rc = config_.registration;
   const bool predicted = have_odometry && predicted_from_odometry;
@@ -142,6 +170,23 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
         (searched.accepted && searched.inliers > result.registration.inliers)) {
       result.registration = searched;
     }
+    // The search can snap to a poorer fit far from a prediction that was right (its scores are
+    // coarse); when it moved the pose more than prediction_check_min_sigma prior sigmas away,
+    // ICP also runs from the prediction, and the result with more inliers, less
+    // prediction_check_weight per squared sigma of distance from the prediction, wins.
+    if (predicted && config_.prediction_check_weight > 0.0 &&
+        (!result.registration.accepted ||
+         PredictionDistance2(guess, result.registration.T_map_sensor, rc) >
+             config_.prediction_check_min_sigma * config_.prediction_check_min_sigma)) {
+      const Registration from_guess = RegisterPointToLine(points, model, guess, rc);
+      auto merit = [&](const Registration& r) {
+        return r.inliers - config_.prediction_check_weight * PredictionDistance2(guess, r.T_map_sensor, rc);
+      };
+      if (from_guess.accepted &&
+          (!result.registration.accepted || merit(from_guess) > merit(result.registration))) {
+        result.registration = from_guess;
+      }
+    }
   } else if (!registered) {
     result.registration = RegisterPointToLine(points, model, guess, rc);
   }
@@ -162,7 +207,14 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
   }
   T_map_sensor_ = result.T_map_sensor;
 
-  if (result.registration.accepted && !result.guarded) {
+  // A failed registration with an odometry prediction still maps what the scan shows, at the
+  // prediction, unless the scan contradicts the map there: otherwise the map stops growing where
+  // tracking is weak (a corridor seen end-on, a new room) and the robot drives out of it.
+  const bool dead_reckoned = !result.registration.accepted && predicted &&
+                             config_.integrate_unregistered &&
+                             result.contradiction_ratio <= config_.guard_max_contradiction_ratio;
+  if ((result.registration.accepted || dead_reckoned) && !result.guarded) {
+    result.dead_reckoned = dead_reckoned;
     if (!last_integrated_) {
       result.integrate = true;
     } else {

@@ -44,13 +44,14 @@ class ModelIndex {
     if (dist < 1e-6) return -1;
     float rel = FastAtan2(static_cast<float>(v.y()), static_cast<float>(v.x())) - heading0_;
     rel -= kTwoPi * std::floor(rel / kTwoPi);
-    int center = static_cast<int>(std::lround(rel / increment_));
+    int center = static_cast<int>(rel / increment_ + 0.5f);  // rel >= 0: rounds
     if (!full_circle_ && center >= n_) {
       // Beyond the last beam or wrapped below the first: snap to the nearer end.
       center = (rel > 0.5f * (kTwoPi + increment_ * (n_ - 1))) ? 0 : n_ - 1;
     }
-    // Beams a gate's width away at this distance.
-    const int window = std::clamp(static_cast<int>(std::ceil(std::atan2(gate, dist) / increment_)), 1, 64);
+    // Beams a gate's width away at this distance: gate / dist radians (>= atan(gate / dist), the
+    // exact half-angle, and no atan2 per point and iteration).
+    const int window = std::clamp(static_cast<int>(std::ceil(gate / (dist * increment_))), 1, 64);
     double best = gate * gate;
     int best_j = -1;
     for (int k = -window; k <= window; ++k) {

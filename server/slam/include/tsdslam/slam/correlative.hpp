@@ -24,6 +24,12 @@ struct CorrelativeConfig {
   double coarse_step_rad = 0.025;
   double fine_step_m = 0.02;
   double fine_step_rad = 0.005;
+  /// The fine level reads the likelihood field bilinearly at each point instead of at the
+  /// point's cell, so that its score moves smoothly with the pose and a frame shifted by a few
+  /// millimetres scores alike (intel over five shifted frames: 0.070-0.128 m snapped,
+  /// 0.059-0.079 m interpolated); about 0.5 ms more on a 1081-beam scan. The coarse level stays
+  /// snapped (interpolating it too did worse on both logs).
+  bool interpolate_fine = true;
   /// Coarse candidates refined at the fine level.
   int candidates = 3;
   /// At most this many scan points enter the search (evenly subsampled).

@@ -20,6 +20,10 @@ struct IntegrationConfig {
   /// Beams with no return clear free space up to this range (0 disables): an open doorway is
   /// free, but a black or glass wall that gave no echo is not erased beyond it.
   double no_return_clear_m = 3.0;
+  /// Range denoising before integration (SmoothRanges): neighbours on each side of a beam in
+  /// the line fit (0 disables), and the largest RMS residual of a fit taken as a flat surface.
+  int smoothing_half_window_beams = 3;
+  double smoothing_max_residual_m = 0.02;
 
   std::string validate() const;
 };

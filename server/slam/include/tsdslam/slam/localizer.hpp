@@ -27,12 +27,24 @@ struct LocalizerConfig {
   /// intel 0.077 m instead of 0.063 m (mean over shifted frames), so off by default.
   bool icp_first = false;
   double icp_first_min_inlier_ratio = 0.7;
+  /// Check of the search against the prediction (with odometry): when the searched pose lies
+  /// more than prediction_check_min_sigma prior sigmas from the prediction (0: always), ICP
+  /// also runs from the prediction and the result with the larger inliers - weight * (squared
+  /// sigmas from the prediction) wins (weight 0 disables). The search can snap to a poorer fit
+  /// 0.3 m away from a right prediction (intel scan 105 in a frame shifted by 1 cm), which then
+  /// wrecks the run. Means over five shifted frames when it came in: intel 0.54 m (one frame
+  /// lost) -> 0.074 m, aces 1.34 m -> 1.23 m; gating it at 1 or 2 sigma did worse on both.
+  double prediction_check_weight = 1.0;
+  double prediction_check_min_sigma = 0.0;
   /// Its window without odometry (the motion since the last scan is then unknown).
   double no_odometry_window_translation_m = 0.8;
   double no_odometry_window_rotation_rad = 0.45;
   /// Uncertainty of the prediction without odometry (both stages' priors).
   double no_odometry_sigma_translation_m = 0.5;
   double no_odometry_sigma_rotation_rad = 0.3;
+  /// Range denoising of the scan before matching (SmoothRanges; 0 disables).
+  int smoothing_half_window_beams = 3;
+  double smoothing_max_residual_m = 0.02;
   /// Scan end points beyond this are not matched (seed code: 30 m).
   double match_max_range_m = 30.0;
   /// The virtual scan covers the sensor's field of view widened by this on each side (capped at
@@ -40,12 +52,25 @@ struct LocalizerConfig {
   double model_fov_margin_rad = 0.35;
   /// The virtual scan's beams are at most this far apart.
   double model_max_increment_rad = 0.00873;  // 0.5 deg
+  /// ... and at least this far apart: a denser sensor (a 1081-beam Hokuyo) is matched against a
+  /// model of half as many rays, which halves the raycast; every model hit carries its surface
+  /// normal, so point-to-line matching needs no model ray per sensor beam. Logs with beams
+  /// 0.5 deg or more apart are unaffected.
+  double model_min_increment_rad = 0.00873;
+  /// At most this many scan points enter ICP (evenly subsampled; 0: all). Logs with up to 361
+  /// beams are unaffected; a 1081-beam scan is matched with every third point.
+  int match_max_points = 400;
   /// Use the odometry in the scans for the prediction when present.
   bool use_odometry = true;
   /// Integrate only after this much motion since the last integrated scan (seed code: 0.05 m,
   /// sin(dphi) 0.03).
   double integrate_min_translation_m = 0.05;
   double integrate_min_rotation_rad = 0.03;
+
+  /// With an odometry prediction, a scan whose registration failed is still integrated at the
+  /// prediction unless more than guard_max_contradiction_ratio of its returns contradict the
+  /// map there (on aces 2.3 m -> 1.9 m, mean over shifted frames; intel never fails).
+  bool integrate_unregistered = true;
 
   /// Registration guard (the paper's Section 6.2: a LIDAR tilted towards the floor). A return
   /// that ends more than contradiction_margin_m in front of the surface the map predicts on its
@@ -67,6 +92,8 @@ struct LocalizeResult {
   CorrelativeResult prealignment;
   bool seeded = false;         // the map was empty: this scan seeds it at the start pose
   bool integrate = false;      // the caller should integrate this scan at T_map_sensor
+  /// Registration failed but the scan is integrated at the prediction (integrate_unregistered).
+  bool dead_reckoned = false;
   /// Fraction of the returns that contradict observed free space (see the guard above).
   double contradiction_ratio = 0.0;
   /// The guard holds integration back (this scan contradicts the map, or too few clean scans

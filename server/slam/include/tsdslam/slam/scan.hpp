@@ -49,4 +49,13 @@ struct LaserScan {
 /// Returns the end points of the valid returns in the sensor frame, limited to max_range_m.
 std::vector<Eigen::Vector2d> ScanToPoints(const LaserScan& scan, double max_range_m);
 
+/// Range denoising on flat surfaces: each return whose end point and those of up to
+/// half_window_beams neighbours on each side (on the same surface: no depth edge between them)
+/// lie on a line with an RMS residual of at most max_residual_m is moved onto that line along its
+/// beam. Coarsely quantized ranges (5 cm steps in some logs) otherwise turn a wall seen at a
+/// slant into a staircase whose normals point along the rays. Corners and clutter (a poor line
+/// fit) keep their ranges. Returns the ranges (a copy of scan.ranges_m when half_window_beams
+/// is 0).
+std::vector<float> SmoothRanges(const LaserScan& scan, int half_window_beams, double max_residual_m);
+
 }  // namespace tsdslam::slam
