@@ -38,6 +38,7 @@ while [ $# -gt 0 ]; do
     --burst) burst="${2:?}"; shift 2 ;;
     --latency) latency="${2:?}"; shift 2 ;;
     --check-tiles) check_tiles=1; shift ;;
+    --adaptive) adaptive=1; shift ;;
     -h|--help) sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run-link.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -144,6 +145,8 @@ robot_args=(--id "$robot" --sim "$scenario" --robot "$robot" --profile "$profile
 # --check-tiles: the robot also assembles the shared map from the tiles (costs downlink) for 10 s
 # after its last scan; result.json compares it with the server's final map.
 [ "${check_tiles:-0}" = 0 ] || robot_args+=(--map-out "$out/robot-map" --map-wait 10)
+# --adaptive: the robot sends fewer scans when poses come back late or not at all.
+[ "${adaptive:-0}" = 0 ] || robot_args+=(--adaptive)
 t_start=$(date +%s.%N)
 ${bot_exec[@]+"${bot_exec[@]}"} env CYCLONEDDS_URI="file://$out/dds-robot.xml" TSDSLAM_PEER="$srv_ip" \
   "$bin/tsdslam-robot" "${robot_args[@]}" > "$out/$robot.log" 2>&1 &

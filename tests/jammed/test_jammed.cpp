@@ -45,7 +45,7 @@ struct LinkRun {
   std::string json;
 };
 
-LinkRun RunLink(const std::string& rate, int loss, bool check_tiles = false) {
+LinkRun RunLink(const std::string& rate, int loss, bool constrained = false) {
   LinkRun run;
   run.dir = ::testing::TempDir() + "/tsdslam-jammed-" + std::to_string(getpid()) + "-" +
             (rate == "none" ? std::string("reference") : rate + "-" + std::to_string(loss));
@@ -53,7 +53,7 @@ LinkRun RunLink(const std::string& rate, int loss, bool check_tiles = false) {
   std::filesystem::create_directories(run.dir);
   const std::string command = "TSDSLAM_BIN_DIR=" + kBin + " " + kRepo + "/deploy/jammed/run-link.sh --rate " +
                               rate + " --loss " + std::to_string(loss) + " --profile radio" +
-                              (check_tiles ? " --check-tiles" : "") + " --out " + run.dir +
+                              (constrained ? " --check-tiles --adaptive" : "") + " --out " + run.dir +
                               " > " + run.dir + "/run.stdout 2> " + run.dir + "/run.stderr";
   const int status = std::system(command.c_str());
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -66,7 +66,8 @@ LinkRun RunLink(const std::string& rate, int loss, bool check_tiles = false) {
 // once.
 TEST(JammedLink, At256kbit10PercentLossPoseRateAndErrorHold) {
   // The constrained run first: when the machine cannot do it, the reference is not needed.
-  const LinkRun jammed = RunLink("256kbit", 10, /*check_tiles=*/true);
+  // The robot adapts its scan rate to the link and assembles the shared map from the tiles.
+  const LinkRun jammed = RunLink("256kbit", 10, /*constrained=*/true);
   if (jammed.exit_code == 77) {
     std::string why = jammed.stderr_text;
     const size_t at = why.find("skipping:");
@@ -85,14 +86,18 @@ TEST(JammedLink, At256kbit10PercentLossPoseRateAndErrorHold) {
   const auto rate = JsonNumber(jammed.json, "pose_rate_hz");
   ASSERT_TRUE(rate) << jammed.json;
   EXPECT_GE(*rate, 10.0) << "files in " << jammed.dir << "\n" << jammed.json;
-  // Known open problem (issue 4): over the namespace link the robot's map subscriber receives
-  // no tiles (on loopback it rebuilds the whole map: ServerTest.ALateMapSubscriberRebuilds...).
-  // Reported, not asserted, until that is fixed.
+  // Poses per second of the run (the scenario is 40 s), whatever the adaptive rate sent.
+  const auto received = JsonNumber(jammed.json, "poses_received");
+  ASSERT_TRUE(received) << jammed.json;
+  EXPECT_GE(*received / 40.0, 10.0) << jammed.json;
+  // Every changed tile reached the robot within 10 s of the last change: the map it assembled
+  // holds the server's occupied cells.
   const auto tiles = JsonNumber(jammed.json, "tiles_occupied_ratio");
-  RecordProperty("tiles_occupied_ratio", tiles ? std::to_string(*tiles) : std::string("none"));
+  ASSERT_TRUE(tiles) << jammed.json;
+  EXPECT_NEAR(*tiles, 1.0, 0.01) << jammed.json;
   const auto sent = JsonNumber(jammed.json, "scans_sent");
   ASSERT_TRUE(sent);
-  EXPECT_GT(*sent, 1000) << "the robot did not run its whole scenario";
+  EXPECT_GT(*sent, 400) << "the robot did not run its whole scenario";  // adaptive: fewer than 1601
 
   // Trajectory error of the poses the robot received.
   const auto error = JsonNumber(jammed.json, "ate_rmse_m");

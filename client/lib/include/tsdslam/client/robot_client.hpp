@@ -49,8 +49,8 @@ struct ClientConfig {
   /// odometry (its prediction spans however many scans were skipped).
   double min_rate_hz = 2.0;
   double max_rate_hz = 0.0;
-  double congested_latency_s = 0.3;
-  double congested_loss_ratio = 0.2;
+  double congested_latency_s = 0.25;
+  double congested_loss_ratio = 0.5;
 };
 
 /// A pose the server sent for one of this robot's scans.
