@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <regex>
@@ -115,7 +116,8 @@ int main(int argc, char** argv) {
   app.add_option("--server-args", server_args, "extra arguments for tsdslam-server");
   CLI11_PARSE(app, argc, argv);
 
-  const std::string out_dir = "/tmp/tsdslam-load-" + std::to_string(getpid());
+  const std::string out_dir =
+      (std::filesystem::temp_directory_path() / ("tsdslam-load-" + std::to_string(getpid()))).string();
   const std::string server_log = out_dir + ".server.log";
   std::string command = SelfDir() + "/tsdslam-server --duration 7200 --output-dir " + out_dir +
                         " " + server_args + " > " + server_log + " 2>&1";
