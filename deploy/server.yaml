@@ -83,7 +83,7 @@ localizer:
   # smallest angle between two rays of the virtual scan (denser sensors get a sparser model)
   model_min_increment_rad: 0.00873
   # scan points entering ICP at most, evenly subsampled (0: all)
-  match_max_points: 600
+  match_max_points: 400
   # integrate a scan only after this much translation since the last integrated one
   integrate_min_translation_m: 0.05
   # ... or this much rotation (compared as |sin|)
@@ -156,6 +156,8 @@ correlative:
   fine_step_m: 0.02
   # fine angular step
   fine_step_rad: 0.005
+  # the fine search reads the likelihood field bilinearly (smooth in the pose) instead of at the point's cell
+  interpolate_fine: true
   # coarse candidates refined at the fine level
   candidates: 3
   # scan points used by the search at most (evenly subsampled)
