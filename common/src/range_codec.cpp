@@ -13,48 +13,97 @@ constexpr int kEscapeBits = 24;     // zig-zag residuals of 22-bit values fit in
 constexpr int kMaxRiceParameter = 22;
 constexpr uint32_t kRunRiceParameter = 2;
 
+// LSB-first bit stream through a 64-bit accumulator.
 class BitWriter {
  public:
+  BitWriter() { bytes_.reserve(2048); }
   void put(uint32_t bits, int count) {
-    for (int i = 0; i < count; ++i) putBit((bits >> i) & 1u);
+    if (count == 0) return;
+    acc_ |= static_cast<uint64_t>(bits & ((count == 32) ? 0xFFFFFFFFu : ((1u << count) - 1u))) << used_;
+    used_ += count;
+    while (used_ >= 8) {
+      bytes_.push_back(static_cast<uint8_t>(acc_));
+      acc_ >>= 8;
+      used_ -= 8;
+    }
   }
-  void putBit(uint32_t bit) {
-    if (used_ == 0) bytes_.push_back(0);
-    if (bit) bytes_.back() = static_cast<uint8_t>(bytes_.back() | (1u << used_));
-    used_ = (used_ + 1) & 7;
+  void putBit(uint32_t bit) { put(bit & 1u, 1); }
+  std::vector<uint8_t> take() {
+    if (used_ > 0) bytes_.push_back(static_cast<uint8_t>(acc_));
+    acc_ = 0;
+    used_ = 0;
+    return std::move(bytes_);
   }
-  std::vector<uint8_t> take() { return std::move(bytes_); }
 
  private:
   std::vector<uint8_t> bytes_;
+  uint64_t acc_ = 0;
   int used_ = 0;
 };
 
+// Reads what BitWriter wrote; every read is checked against the end of the data.
 class BitReader {
  public:
-  BitReader(const uint8_t* data, size_t size) : data_(data), size_bits_(size * 8) {}
-  bool getBit(uint32_t* bit) {
-    if (pos_ >= size_bits_) return false;
-    *bit = (data_[pos_ >> 3] >> (pos_ & 7)) & 1u;
-    ++pos_;
-    return true;
-  }
+  BitReader(const uint8_t* data, size_t size) : data_(data), size_(size) {}
+  bool getBit(uint32_t* bit) { return get(1, bit); }
   bool get(int count, uint32_t* value) {
-    uint32_t v = 0;
-    for (int i = 0; i < count; ++i) {
-      uint32_t b = 0;
-      if (!getBit(&b)) return false;
-      v |= b << i;
+    if (count == 0) {
+      *value = 0;
+      return true;
     }
-    *value = v;
+    if (!fill(count)) return false;
+    *value = static_cast<uint32_t>(acc_ & ((count == 32) ? 0xFFFFFFFFull : ((1ull << count) - 1ull)));
+    acc_ >>= count;
+    have_ -= count;
+    consumed_bits_ += static_cast<size_t>(count);
     return true;
   }
-  size_t bytesConsumed() const { return (pos_ + 7) / 8; }
+  /// Counts 1 bits up to the first 0 (consumed too), at most limit ones; false when data ends.
+  /// *ones == limit means the limit was reached (the terminating 0 is then not consumed).
+  bool unary(uint32_t limit, uint32_t* ones) {
+    uint32_t n = 0;
+    for (;;) {
+      if (have_ == 0 && !fill(1)) return false;
+      const uint64_t inverted = ~acc_ & ((have_ == 64) ? ~0ull : ((1ull << have_) - 1ull));
+      const int run = inverted == 0 ? have_ : __builtin_ctzll(inverted);
+      const uint32_t take = std::min<uint32_t>(static_cast<uint32_t>(run), limit - n);
+      n += take;
+      acc_ = take >= 64 ? 0 : acc_ >> take;
+      have_ -= static_cast<int>(take);
+      consumed_bits_ += take;
+      if (n == limit) {
+        *ones = n;
+        return true;
+      }
+      if (take < static_cast<uint32_t>(run) || have_ == 0) {
+        if (have_ == 0) continue;  // the run may go on in the next bytes
+      }
+      // The next bit is the terminating 0.
+      acc_ >>= 1;
+      have_ -= 1;
+      consumed_bits_ += 1;
+      *ones = n;
+      return true;
+    }
+  }
+  size_t bytesConsumed() const { return (consumed_bits_ + 7) / 8; }
 
  private:
+  bool fill(int need) {
+    while (have_ < need) {
+      if (pos_ >= size_) return false;
+      if (have_ > 56) break;
+      acc_ |= static_cast<uint64_t>(data_[pos_++]) << have_;
+      have_ += 8;
+    }
+    return have_ >= need;
+  }
   const uint8_t* data_;
-  size_t size_bits_;
+  size_t size_;
   size_t pos_ = 0;
+  uint64_t acc_ = 0;
+  int have_ = 0;
+  size_t consumed_bits_ = 0;
 };
 
 // Rice code with an escape for large values.
@@ -65,19 +114,15 @@ void PutRice(BitWriter& w, uint32_t value, int k) {
     w.put(value, kEscapeBits);
     return;
   }
-  w.put((1u << q) - 1u, static_cast<int>(q));
-  w.putBit(0);
+  w.put((1u << q) - 1u, static_cast<int>(q));  // q < kEscapeQuotient ones
+  w.put(0, 1);
   w.put(value & ((1u << k) - 1u), k);
 }
 
 bool GetRice(BitReader& r, int k, uint32_t* value) {
   uint32_t q = 0;
-  for (;;) {
-    uint32_t b = 0;
-    if (!r.getBit(&b)) return false;
-    if (b == 0) break;
-    if (++q == static_cast<uint32_t>(kEscapeQuotient)) return r.get(kEscapeBits, value);
-  }
+  if (!r.unary(kEscapeQuotient, &q)) return false;
+  if (q == static_cast<uint32_t>(kEscapeQuotient)) return r.get(kEscapeBits, value);
   uint32_t low = 0;
   if (!r.get(k, &low)) return false;
   *value = (q << k) | low;

@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "tsdslam/common/range_codec.hpp"
 #include "tsdslam/sim/world.hpp"
 #include "tsdslam/slam/correlative.hpp"
 #include "tsdslam/slam/integrator.hpp"
@@ -192,6 +193,27 @@ void BM_ExportOccupancy50m(benchmark::State& state) {
   state.counters["partitions"] = static_cast<double>(hall->grid.partitionCount());
 }
 BENCHMARK(BM_ExportOccupancy50m)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// Compact range codec (the wire format of scans): encode plus decode of a 1081-beam office scan
+// with 1 cm range noise, quantized to millimetres.
+static void BM_RangeCodec1081(benchmark::State& state) {
+  sim::LidarModel lidar = sim::Hokuyo1081();
+  lidar.range_noise_sigma_m = 0.01;
+  lidar.dropout_probability = 0.005;
+  std::mt19937 rng(5);
+  const slam::LaserScan scan = sim::SimulateScan(sim::MakeOfficeWorld(), {6.5, 5.6, 0.7}, lidar, rng, 0.0);
+  const std::vector<uint32_t> mm = common::QuantizeRangesMm(scan.ranges_m, scan.geometry.range_max_m);
+  size_t bytes = 0;
+  for (auto _ : state) {
+    const std::vector<uint8_t> encoded = common::EncodeRangesMm(mm);
+    const common::DecodeRangesResult decoded =
+        common::DecodeRangesMm(encoded.data(), encoded.size(), static_cast<int>(mm.size()));
+    benchmark::DoNotOptimize(decoded.ranges_mm.data());
+    bytes = encoded.size();
+  }
+  state.counters["bytes"] = static_cast<double>(bytes);
+}
+BENCHMARK(BM_RangeCodec1081)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 }  // namespace
 }  // namespace tsdslam
