@@ -508,7 +508,6 @@ void Server::localizeLoop(Robot* robot) {
         robot->last_odom = item.scan.T_odom_sensor;
       }
       state = tsdslam_wire_STATE_SLAM_OFF;
-      covariance *= 1.0;
     } else {
       if (robot->last_odom) {
         // SLAM was off: restart localization from the dead-reckoned pose.
