@@ -27,6 +27,7 @@
 #include <dds/ddsi/ddsi_serdata.h>
 
 #include "tsdslam/common/plot.hpp"
+#include "tsdslam/common/trajectory_io.hpp"
 #include "tsdslam/dds/dds.hpp"
 #include "tsdslam/dds/qos.hpp"
 #include "tsdslam/dds/wire.hpp"
@@ -56,7 +57,7 @@ struct Row {
   double samples_per_s, payload_bytes_per_sample, payload_kbit_s, wire_kbit_s, loss_pct, latency_ms;
 };
 
-template <typename T>
+// Best effort, volatile, keep all: matches every writer, asks for no history or repairs.
 dds::Qos ReaderQos() {
   dds::Qos qos;
   dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
@@ -65,11 +66,6 @@ dds::Qos ReaderQos() {
   return qos;
 }
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open '" + path + "'");
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 
 }  // namespace
 
@@ -99,7 +95,7 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, OnSignal);
 
   try {
-    dds::Participant participant({static_cast<uint32_t>(domain), dds_config.empty() ? "" : ReadText(dds_config)});
+    dds::Participant participant({static_cast<uint32_t>(domain), dds_config.empty() ? "" : common::ReadTextFile(dds_config)});
     dds::Topic<tsdslam_wire_LaserScan> scan_topic(participant);
     dds::Topic<tsdslam_wire_RobotPoses> pose_topic(participant);
     dds::Topic<tsdslam_wire_MapTile> tile_topic(participant);
@@ -110,13 +106,13 @@ int main(int argc, char** argv) {
     // Poses, scans and announces travel in per-robot partitions: one subscriber matching all.
     dds::Entity pose_subscriber = dds::CreateSubscriber(participant, "robot/*");
     const dds_entity_t p = participant.get();
-    dds::Reader<tsdslam_wire_LaserScan> scans(pose_subscriber.get(), scan_topic, ReaderQos<void>());
-    dds::Reader<tsdslam_wire_RobotPoses> poses(pose_subscriber.get(), pose_topic, ReaderQos<void>());
-    dds::Reader<tsdslam_wire_MapTile> tiles(p, tile_topic, ReaderQos<void>());
-    dds::Reader<tsdslam_wire_MapInfo> infos(p, info_topic, ReaderQos<void>());
-    dds::Reader<tsdslam_wire_RobotStatus> statuses(p, status_topic, ReaderQos<void>());
-    dds::Reader<tsdslam_wire_Announce> announces(pose_subscriber.get(), announce_topic, ReaderQos<void>());
-    dds::Reader<tsdslam_wire_Command> commands(p, command_topic, ReaderQos<void>());
+    dds::Reader<tsdslam_wire_LaserScan> scans(pose_subscriber.get(), scan_topic, ReaderQos());
+    dds::Reader<tsdslam_wire_RobotPoses> poses(pose_subscriber.get(), pose_topic, ReaderQos());
+    dds::Reader<tsdslam_wire_MapTile> tiles(p, tile_topic, ReaderQos());
+    dds::Reader<tsdslam_wire_MapInfo> infos(p, info_topic, ReaderQos());
+    dds::Reader<tsdslam_wire_RobotStatus> statuses(p, status_topic, ReaderQos());
+    dds::Reader<tsdslam_wire_Announce> announces(pose_subscriber.get(), announce_topic, ReaderQos());
+    dds::Reader<tsdslam_wire_Command> commands(p, command_topic, ReaderQos());
 
     std::map<std::pair<std::string, std::string>, Flow> flows, totals;
     std::map<std::pair<std::string, uint32_t>, Clock::time_point> scan_seen;  // (robot, seq)

@@ -26,6 +26,7 @@
 #include <CLI/CLI.hpp>
 
 #include "tsdslam/client/robot_client.hpp"
+#include "tsdslam/common/trajectory_io.hpp"
 #include "tsdslam/sim/robot_simulator.hpp"
 #include "tsdslam/sim/scenario.hpp"
 
@@ -80,12 +81,6 @@ double Percentile(std::vector<double> v, double q) {
   return v[i];
 }
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::string SelfDir() {
   char buf[4096];
@@ -191,7 +186,11 @@ int main(int argc, char** argv) {
   waitpid(server_pid, &status, 0);
   long queue_max = -1;
   std::smatch m;
-  const std::string log = ReadText(server_log);
+  std::string log;
+  try {
+    log = common::ReadTextFile(server_log);
+  } catch (const std::exception&) {
+  }
   if (std::regex_search(log, m, std::regex(R"(mapping queue: max depth (\d+))"))) queue_max = std::stol(m[1]);
   if (rc != 0) {
     std::fputs(log.c_str(), stderr);

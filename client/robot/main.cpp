@@ -29,26 +29,7 @@ namespace {
 std::atomic<bool> g_stop{false};
 void OnSignal(int) { g_stop = true; }
 
-slam::Pose2 ParsePose(const std::string& text) {
-  double x = 0, y = 0, t = 0;
-  char extra = 0;
-  if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &x, &y, &t, &extra) != 3 || !std::isfinite(x) ||
-      !std::isfinite(y) || !std::isfinite(t)) {
-    throw std::invalid_argument("--start-pose '" + text + "': expected x,y,theta");
-  }
-  return {x, y, t};
-}
 
-std::string ReadText(const std::string& path) {
-  FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) throw std::runtime_error("cannot open '" + path + "'");
-  std::string s;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
-  std::fclose(f);
-  return s;
-}
 
 double NowS() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
 
@@ -119,7 +100,7 @@ int main(int argc, char** argv) {
     cc.compact_ranges = !raw_ranges;
     cc.slam_enabled = !slam_off;
     cc.min_rate_hz = min_rate_hz;
-    if (!dds_config.empty()) cc.dds_config = ReadText(dds_config);
+    if (!dds_config.empty()) cc.dds_config = common::ReadTextFile(dds_config);
     if (!replay.empty()) {
       log = common::ReadCarmenLog(replay);
       if (log.scans.empty()) throw std::runtime_error(replay + ": no scans");
@@ -149,7 +130,7 @@ int main(int argc, char** argv) {
       cc.T_map_sensor_start = sim::TruePose(*scenario, sim_robot, rc.start_time_s);
       if (!gt_path.empty()) sim::WriteGroundTruthTum(gt_path, *scenario, sim_robot);
     }
-    if (!start_pose_text.empty()) cc.T_map_sensor_start = ParsePose(start_pose_text);
+    if (!start_pose_text.empty()) cc.T_map_sensor_start = common::ParsePoseText(start_pose_text);
 
     client::RobotClient robot(cc);
     std::unique_ptr<client::MapClient> map_client;

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string_view>
 #include <system_error>
@@ -159,6 +160,30 @@ Trajectory ReadTum(const std::string& path) {
     trajectory.push_back({row.values[0], slam::Pose2{row.values[1], row.values[2], yaw_rad}});
   }
   return trajectory;
+}
+
+std::string ReadTextFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open '" + path + "'");
+  std::stringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw std::runtime_error("cannot read '" + path + "'");
+  return text.str();
+}
+
+slam::Pose2 ParsePoseText(const std::string& text) {
+  std::stringstream in(text);
+  double v[3];
+  char sep = 0;
+  if (!(in >> v[0] >> sep) || sep != ',' || !(in >> v[1] >> sep) || sep != ',' || !(in >> v[2])) {
+    throw std::invalid_argument("pose '" + text + "': expected x,y,theta");
+  }
+  std::string trailing;
+  if (in >> trailing) throw std::invalid_argument("pose '" + text + "': trailing text");
+  for (double x : v) {
+    if (!std::isfinite(x)) throw std::invalid_argument("pose '" + text + "': not finite");
+  }
+  return {v[0], v[1], v[2]};
 }
 
 }  // namespace tsdslam::common

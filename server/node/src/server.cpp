@@ -34,13 +34,6 @@ double SecondsSince(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open DDS config '" + path + "'");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // Logs at most one message per key and second; counts what it swallowed.
 class RateLimitedLog {
@@ -77,7 +70,7 @@ struct Server::Dds {
       : profile(dds::ParseLinkProfile(config.link_profile)),
         participant({config.domain_id, config.dds_config_path.empty()
                                            ? std::string()
-                                           : ReadFile(config.dds_config_path)}),
+                                           : common::ReadTextFile(config.dds_config_path)}),
         scan_topic(participant),
         pose_topic(participant),
         info_topic(participant),

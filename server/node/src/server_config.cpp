@@ -211,19 +211,5 @@ std::string ServerConfigToYaml(const ServerConfig& c) {
   return o.str();
 }
 
-slam::Pose2 ParsePoseText(const std::string& text) {
-  std::stringstream in(text);
-  double v[3];
-  char sep = 0;
-  if (!(in >> v[0] >> sep) || sep != ',' || !(in >> v[1] >> sep) || sep != ',' || !(in >> v[2])) {
-    throw std::invalid_argument("pose '" + text + "': expected x,y,theta");
-  }
-  std::string trailing;
-  if (in >> trailing) throw std::invalid_argument("pose '" + text + "': trailing text");
-  for (double x : v) {
-    if (!std::isfinite(x)) throw std::invalid_argument("pose '" + text + "': not finite");
-  }
-  return {v[0], v[1], v[2]};
-}
 
 }  // namespace tsdslam::server

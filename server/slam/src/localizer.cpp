@@ -190,9 +190,14 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
   } else if (!registered) {
     result.registration = RegisterPointToLine(points, model, guess, rc);
   }
-  result.contradiction_ratio = ContradictionRatio(
-      grid, scan, result.registration.accepted ? result.registration.T_map_sensor : guess, model,
-      config_.contradiction_margin_m);
+  // The contradiction check costs a pass over the scan: only when the guard or the decision to
+  // integrate a failed registration needs it.
+  const bool may_dead_reckon = !result.registration.accepted && predicted && config_.integrate_unregistered;
+  if (config_.guard_resume_scans > 0 || may_dead_reckon) {
+    result.contradiction_ratio = ContradictionRatio(
+        grid, scan, result.registration.accepted ? result.registration.T_map_sensor : guess, model,
+        config_.contradiction_margin_m);
+  }
   if (config_.guard_resume_scans > 0) {
     if (result.contradiction_ratio > config_.guard_max_contradiction_ratio) {
       clean_scans_needed_ = config_.guard_resume_scans;
@@ -210,9 +215,8 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
   // A failed registration with an odometry prediction still maps what the scan shows, at the
   // prediction, unless the scan contradicts the map there: otherwise the map stops growing where
   // tracking is weak (a corridor seen end-on, a new room) and the robot drives out of it.
-  const bool dead_reckoned = !result.registration.accepted && predicted &&
-                             config_.integrate_unregistered &&
-                             result.contradiction_ratio <= config_.guard_max_contradiction_ratio;
+  const bool dead_reckoned =
+      may_dead_reckon && result.contradiction_ratio <= config_.guard_max_contradiction_ratio;
   if ((result.registration.accepted || dead_reckoned) && !result.guarded) {
     result.dead_reckoned = dead_reckoned;
     if (!last_integrated_) {

@@ -42,4 +42,10 @@ std::vector<NumberRow> ReadNumberRows(const std::string& path, int column_count)
 /// rename), so a crash leaves either the old file or the new one. Throws std::runtime_error.
 void WriteFileAtomically(const std::string& path, const std::string& contents);
 
+/// The whole contents of a file; throws std::runtime_error naming the path when it cannot be read.
+std::string ReadTextFile(const std::string& path);
+
+/// "x,y,theta" (metres, metres, radians) -> pose; throws std::invalid_argument on bad text.
+slam::Pose2 ParsePoseText(const std::string& text);
+
 }  // namespace tsdslam::common

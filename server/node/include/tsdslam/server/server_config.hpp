@@ -76,7 +76,5 @@ ServerConfig LoadServerConfig(const std::string& path);
 /// The config as commented YAML (deploy/server.yaml is this output of the defaults).
 std::string ServerConfigToYaml(const ServerConfig& config);
 
-/// "x,y,theta" (metres, metres, radians) -> pose; throws std::invalid_argument on bad text.
-slam::Pose2 ParsePoseText(const std::string& text);
 
 }  // namespace tsdslam::server

@@ -3,6 +3,7 @@
 // pose from odometry, raycast a virtual scan from the map there, register the real scan against
 // it, and decide whether the scan should be integrated. Reads the map only.
 
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -94,8 +95,9 @@ struct LocalizeResult {
   bool integrate = false;      // the caller should integrate this scan at T_map_sensor
   /// Registration failed but the scan is integrated at the prediction (integrate_unregistered).
   bool dead_reckoned = false;
-  /// Fraction of the returns that contradict observed free space (see the guard above).
-  double contradiction_ratio = 0.0;
+  /// Fraction of the returns that contradict observed free space (see the guard above); computed
+  /// only when the guard is on or a failed registration may be dead-reckoned, NaN otherwise.
+  double contradiction_ratio = std::numeric_limits<double>::quiet_NaN();
   /// The guard holds integration back (this scan contradicts the map, or too few clean scans
   /// have followed one that did).
   bool guarded = false;
