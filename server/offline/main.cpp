@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -35,6 +36,7 @@ struct Robot {
   int index = 0;  // in the SequentialSlam
   size_t next = 0;
   common::Trajectory trajectory;
+  std::vector<slam::ProcessResult> results;  // per scan, for the poses after later closures
   int failed = 0;
 };
 
@@ -54,13 +56,17 @@ int main(int argc, char** argv) {
       "first pose of its log. With one log the trajectory goes to --trajectory; with several,\n"
       "robot NAME (its log's file name without extension) goes to OUT-STEM.NAME.tum."};
   std::vector<std::string> logs;
-  std::string trajectory_path, map_prefix, config_path;
-  bool no_odom = false, dump_config = false, quiet = false;
+  std::string trajectory_path, map_prefix, config_path, diagnostics_path;
+  bool no_odom = false, dump_config = false, quiet = false, loop_closure = false;
   app.add_option("--log", logs, "CARMEN log (repeat for several robots)");
   app.add_option("--trajectory", trajectory_path, "output TUM trajectory: one pose per scan at its ipc_timestamp");
   app.add_option("--map", map_prefix, "write PREFIX.pgm + PREFIX.yaml (map_server) and PREFIX.png (trajectories drawn)");
   app.add_option("--config", config_path, "YAML settings (see deploy/tsdslam.yaml); missing keys keep defaults");
+  app.add_option("--diagnostics", diagnostics_path, "write one CSV row per scan: registration figures, search and correction sizes");
   app.add_flag("--no-odom", no_odom, "ignore the odometry in the logs (correlative search instead)");
+  app.add_flag("--loop-closure", loop_closure,
+               "close loops: pose graph over every integrated scan, matches against submaps of older nearby "
+               "scans, the map rebuilt after corrections (intel 0.049 m instead of 0.075 m, ~20x slower)");
   app.add_flag("--dump-config", dump_config, "print the effective settings as YAML and exit");
   app.add_flag("--quiet", quiet, "no progress lines");
   CLI11_PARSE(app, argc, argv);
@@ -73,6 +79,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (no_odom) config.localizer.use_odometry = false;
+  if (loop_closure) config.loop_closure.enabled = true;
   if (dump_config) {
     std::fputs(common::ConfigToYaml(config).c_str(), stdout);
     return 0;
@@ -106,7 +113,7 @@ int main(int argc, char** argv) {
     for (const Robot& r : robots) {
       if (r.name == name) name += "_" + std::to_string(robots.size());
     }
-    robots.push_back(Robot{name, std::move(log.scans), slam_system.addRobot(start), 0, {}, 0});
+    robots.push_back(Robot{name, std::move(log.scans), slam_system.addRobot(start), 0, {}, {}, 0});
   }
 
   size_t total = 0, done = 0;
@@ -115,6 +122,16 @@ int main(int argc, char** argv) {
   auto last_progress = t0;
   const bool tty = isatty(STDERR_FILENO) != 0;
 
+  std::FILE* diagnostics = nullptr;
+  if (!diagnostics_path.empty()) {
+    diagnostics = std::fopen(diagnostics_path.c_str(), "w");
+    if (diagnostics == nullptr) {
+      std::fprintf(stderr, "error: cannot write %s\n", diagnostics_path.c_str());
+      return 2;
+    }
+    std::fprintf(diagnostics, "robot,scan,stamp_s,accepted,integrated,dead_reckoned,iterations,inliers,inlier_ratio,rms_m,"
+                              "search_score,search_shift_m,search_turn_deg,correction_m,correction_deg,contradiction_ratio\n");
+  }
   while (done < total) {
     // Next scan in time over all robots.
     Robot* robot = nullptr;
@@ -125,7 +142,8 @@ int main(int argc, char** argv) {
     }
     const slam::LaserScan& scan = robot->scans[robot->next++];
     ++done;
-    const slam::LocalizeResult result = slam_system.process(robot->index, scan).localize;
+    slam::ProcessResult processed = slam_system.process(robot->index, scan);
+    const slam::LocalizeResult& result = processed.localize;
     if (!result.seeded && !result.registration.accepted) {
       ++robot->failed;
       if (!quiet) {
@@ -135,6 +153,18 @@ int main(int argc, char** argv) {
       }
     }
     robot->trajectory.push_back({scan.stamp_s, result.T_map_sensor});
+    if (diagnostics != nullptr) {
+      const slam::Pose2 search = slam::Between(result.T_map_sensor_guess, result.prealignment.T_map_sensor);
+      const slam::Pose2 correction = slam::Between(result.T_map_sensor_guess, result.T_map_sensor);
+      std::fprintf(diagnostics, "%s,%zu,%.6f,%d,%d,%d,%d,%d,%.4f,%.5f,%.4f,%.4f,%.3f,%.4f,%.3f,%.4f\n", robot->name.c_str(),
+                   robot->next - 1, scan.stamp_s, result.registration.accepted ? 1 : 0, processed.integrated ? 1 : 0,
+                   result.dead_reckoned ? 1 : 0, result.registration.iterations, result.registration.inliers,
+                   result.registration.inlier_ratio, result.registration.rms_m, result.prealignment.score,
+                   std::hypot(search.x, search.y), search.theta * 180.0 / M_PI, std::hypot(correction.x, correction.y),
+                   correction.theta * 180.0 / M_PI, result.contradiction_ratio);
+    }
+    processed.localize.registration.information.setZero();
+    robot->results.push_back(std::move(processed));
 
     const auto now = Clock::now();
     if (!quiet && (now - last_progress > std::chrono::seconds(tty ? 1 : 5) || done == total)) {
@@ -144,6 +174,12 @@ int main(int argc, char** argv) {
                    done, total, 100.0 * done / total, done / std::max(secs, 1e-9),
                    grid.memoryBytes() / 1048576.0, tty && done != total ? "" : "\n");
     }
+  }
+  if (diagnostics != nullptr) std::fclose(diagnostics);
+  // Every pose as the final pose graph has it, and the map built from those poses.
+  slam_system.finish();
+  for (Robot& r : robots) {
+    for (size_t k = 0; k < r.results.size(); ++k) r.trajectory[k].pose = slam_system.correctedPose(r.results[k]);
   }
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
 
@@ -170,6 +206,9 @@ int main(int argc, char** argv) {
   for (const Robot& r : robots) failed += r.failed;
   std::printf("scans: %zu in %.2f s, %.1f scans/s\n", total, secs, total / std::max(secs, 1e-9));
   std::printf("registrations failed: %d\n", failed);
+  const slam::SequentialSlamStats& stats = slam_system.stats();
+  std::printf("loop closure: %d nodes, %d attempts, %d loops closed, %d map rebuilds\n", stats.nodes,
+              stats.loop_attempts, stats.loops_closed, stats.map_rebuilds);
   std::printf("peak memory: %.1f MiB (map %.1f MiB in %zu partitions)\n", PeakMemoryMiB(),
               grid.memoryBytes() / 1048576.0, grid.partitionCount());
   return 0;

@@ -10,6 +10,8 @@ add_library(tsdslam_slam
   src/correlative.cpp
   src/footprint_filter.cpp
   src/sequential_slam.cpp
+  src/pose_graph.cpp
+  src/loop_closure.cpp
 )
 add_library(tsdslam::slam ALIAS tsdslam_slam)
 target_include_directories(tsdslam_slam PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

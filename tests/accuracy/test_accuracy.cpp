@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "tsdslam/common/carmen_log.hpp"
 #include "tsdslam/common/evaluation.hpp"
@@ -18,7 +19,8 @@ struct LogRun {
 
 /// Runs the default settings over a log whose whole frame (the odometry and so the start pose)
 /// is moved by T_shift, which leaves every relation unchanged.
-LogRun RunLog(const std::string& name, bool use_odometry, const slam::Pose2& T_shift = {}) {
+LogRun RunLog(const std::string& name, bool use_odometry, const slam::Pose2& T_shift = {},
+              bool loop_closure = false) {
   const std::string dir = TSDSLAM_DATASETS_DIR;
   common::CarmenLog log = common::ReadCarmenLog(dir + "/" + name + ".clf");
   for (auto& scan : log.scans) {
@@ -26,15 +28,20 @@ LogRun RunLog(const std::string& name, bool use_odometry, const slam::Pose2& T_s
   }
   slam::SlamConfig config;
   config.localizer.use_odometry = use_odometry;
+  config.loop_closure.enabled = loop_closure;
   slam::SequentialSlam slam_system(config);
   const int robot = slam_system.addRobot(log.scans.front().T_odom_sensor.value_or(slam::Pose2{}));
   common::Trajectory trajectory;
+  std::vector<slam::ProcessResult> results;
   LogRun run;
   for (const auto& scan : log.scans) {
-    const auto result = slam_system.process(robot, scan);
+    results.push_back(slam_system.process(robot, scan));
+    const auto& result = results.back();
     if (!result.localize.seeded && !result.localize.registration.accepted) ++run.failed;
     trajectory.push_back({scan.stamp_s, result.localize.T_map_sensor});
   }
+  slam_system.finish();
+  for (size_t k = 0; k < results.size(); ++k) trajectory[k].pose = slam_system.correctedPose(results[k]);
   run.errors = common::EvaluateRelations(trajectory, common::ReadRelations(dir + "/" + name + ".rel"));
   return run;
 }
@@ -47,6 +54,15 @@ TEST(Accuracy, IntelWithOdometry) {
   EXPECT_LT(run.errors.translation_mean_m, 0.085);
   EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
   EXPECT_LE(run.failed, 2);
+}
+
+// With loop closure (tsdslam-offline --loop-closure). Measured: 0.0489 m, 0.57 deg.
+TEST(Accuracy, IntelWithLoopClosure) {
+  const LogRun run = RunLog("intel", true, {}, true);
+  RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
+  EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
+  EXPECT_LT(run.errors.translation_mean_m, 0.055);
+  EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
 }
 
 // ACES: long corridors seen end-on, ranges quantized to 5 cm. Measured: 0.89 m, 1.7 deg (over

@@ -9,4 +9,5 @@ tsdslam_add_test(test_slam
     test_occupancy.cpp
     test_registration.cpp
     test_localizer.cpp
+    test_loop_closure.cpp
   LIBS tsdslam::slam tsdslam::sim tsdslam::common)

@@ -1,6 +1,7 @@
 #include "tsdslam/server/server.hpp"
 
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -183,7 +184,8 @@ struct Server::Robot {
   std::thread thread;
 };
 
-Server::Server(ServerConfig config) : config_(std::move(config)), grid_(config_.slam.grid) {
+Server::Server(ServerConfig config)
+    : config_(std::move(config)), grid_(config_.slam.grid), mirror_(config_.slam.grid) {
   if (auto why = config_.validate(); !why.empty()) throw std::invalid_argument(why);
   pose_batch_ = config_.pose_batch > 0 ? config_.pose_batch
                 : dds::ParseLinkProfile(config_.link_profile) == dds::LinkProfile::kLan ? 1 : 2;
@@ -843,6 +845,11 @@ void Server::restore(const Snapshot& snapshot) {
     std::unique_lock<WriterPreferringSharedMutex> lock(grid_mutex_);
     grid_ = std::move(grid);
   }
+  {
+    std::lock_guard<std::mutex> lock(mirror_mutex_);
+    mirror_ = slam::TsdGrid(config_.slam.grid);
+    mirror_versions_.clear();
+  }
   restored_robots_ = snapshot.robots;
   // The map exists already: every robot localizes in it before it integrates.
   if (!grid_.empty()) map_seed_time_ns_ = 1;
@@ -854,8 +861,9 @@ std::string Server::writeSnapshot() {
   std::lock_guard<std::mutex> writer(snapshot_mutex_);
   Snapshot snapshot;
   {
-    std::shared_lock<WriterPreferringSharedMutex> lock(grid_mutex_);
-    CopyGrid(grid_, &snapshot);
+    std::lock_guard<std::mutex> lock(mirror_mutex_);
+    syncMirror();
+    CopyGrid(mirror_, &snapshot);
   }
   {
     std::lock_guard<std::mutex> lock(robots_mutex_);
@@ -893,9 +901,26 @@ ServerStats Server::stats(bool with_trajectories) const {
   return s;
 }
 
+void Server::syncMirror() const {
+  constexpr size_t kPartitionsPerLock = 32;  // ~0.4 MB of cells copied per read lock at most
+  constexpr uint32_t kNotCopied = std::numeric_limits<uint32_t>::max();
+  for (size_t begin = 0;; begin += kPartitionsPerLock) {
+    std::shared_lock<WriterPreferringSharedMutex> lock(grid_mutex_);
+    if (begin >= grid_.partitionCount()) return;
+    grid_.forEachPartitionIn(begin, begin + kPartitionsPerLock,
+                             [&](size_t k, int px, int py, const slam::TsdGrid::Partition& p) {
+                               if (k >= mirror_versions_.size()) mirror_versions_.resize(k + 1, kNotCopied);
+                               if (mirror_versions_[k] == p.version) return;
+                               mirror_.partitionForWrite(px, py) = p;
+                               mirror_versions_[k] = p.version;
+                             });
+  }
+}
+
 slam::OccupancyGrid Server::exportMap() const {
-  std::shared_lock<WriterPreferringSharedMutex> lock(grid_mutex_);
-  return slam::ExportOccupancy(grid_, config_.slam.occupancy);
+  std::lock_guard<std::mutex> lock(mirror_mutex_);
+  syncMirror();
+  return slam::ExportOccupancy(mirror_, config_.slam.occupancy);
 }
 
 std::vector<std::string> Server::saveOutputs(const std::string& directory) {

@@ -1,6 +1,14 @@
 #include "tsdslam/slam/sequential_slam.hpp"
 
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+#include "tsdslam/slam/correlative.hpp"
 #include "tsdslam/slam/integrator.hpp"
+#include "tsdslam/slam/raycaster.hpp"
+#include "tsdslam/slam/registration.hpp"
 
 namespace tsdslam::slam {
 
@@ -8,15 +16,29 @@ SequentialSlam::SequentialSlam(const SlamConfig& config)
     : config_(config), grid_(config.grid), footprint_(SquareFootprint(config.robot_half_size_m)) {}
 
 int SequentialSlam::addRobot(const Pose2& T_map_sensor_start) {
-  robots_.push_back({Localizer(config_.localizer, T_map_sensor_start), false});
+  robots_.emplace_back(Localizer(config_.localizer, T_map_sensor_start));
   return static_cast<int>(robots_.size()) - 1;
 }
+
+namespace {
+
+Eigen::Matrix3d DiagonalInformation(double sigma_m, double sigma_rad) {
+  return Eigen::Vector3d(1.0 / (sigma_m * sigma_m), 1.0 / (sigma_m * sigma_m), 1.0 / (sigma_rad * sigma_rad))
+      .asDiagonal();
+}
+
+}  // namespace
 
 ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   ProcessResult result;
   Robot& self = robots_[static_cast<size_t>(robot)];
   result.localize = self.localizer.localize(grid_, scan);
   self.started = true;
+  const bool loops = config_.loop_closure.enabled;
+  if (loops && self.last_node >= 0) {
+    result.anchor_node = self.last_node;
+    result.T_node_sensor = Between(self.T_map_last_node, result.localize.T_map_sensor);
+  }
   if (!result.localize.integrate) return result;
 
   std::vector<RobotFootprint> others;
@@ -32,7 +54,190 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   Integrate(grid_, scan, result.localize.T_map_sensor, config_.integration, excluded);
   self.localizer.markIntegrated(result.localize.T_map_sensor);
   result.integrated = true;
+  if (!loops) return result;
+
+  // A new node, chained to the robot's last one by the motion tracking measured.
+  const Pose2& T_map_sensor = result.localize.T_map_sensor;
+  const int node = graph_.addNode(T_map_sensor);
+  mapped_poses_.push_back(T_map_sensor);
+  const LoopClosureConfig& lc = config_.loop_closure;
+  if (self.last_node >= 0) {
+    const Pose2 step = Between(self.T_map_last_node, T_map_sensor);
+    self.travel_m += std::hypot(step.x, step.y);
+    graph_.addEdge({self.last_node, node, step,
+                    DiagonalInformation(lc.odometry_sigma_translation_m, lc.odometry_sigma_rotation_rad), 0.0});
+  } else {
+    graph_.addPrior(node, T_map_sensor, DiagonalInformation(1e-3, 1e-4));
+  }
+  {
+    const LocalizerConfig& loc = config_.localizer;
+    LaserScan smoothed;
+    smoothed.geometry = scan.geometry;
+    smoothed.ranges_m = loc.smoothing_half_window_beams > 0
+                            ? SmoothRanges(scan, loc.smoothing_half_window_beams, loc.smoothing_max_residual_m)
+                            : scan.ranges_m;
+    nodes_.push_back({robot, self.travel_m, scan, excluded ? *excluded : std::vector<uint8_t>{},
+                      MakeScanCloud(smoothed, loc.match_max_range_m)});
+  }
+  self.last_node = node;
+  self.T_map_last_node = T_map_sensor;
+  result.anchor_node = node;
+  result.T_node_sensor = Pose2::Identity();
+  ++stats_.nodes;
+
+  if (self.travel_m - self.last_attempt_travel_m >= lc.attempt_every_m) {
+    self.last_attempt_travel_m = self.travel_m;
+    if (tryCloseLoop(robot, node)) {
+      result.loop_closed = true;
+      self.last_closure_travel_m = self.travel_m;
+      applyCorrections();
+    }
+  }
   return result;
+}
+
+bool SequentialSlam::tryCloseLoop(int robot, int node) {
+  const LoopClosureConfig& lc = config_.loop_closure;
+  const Robot& self = robots_[static_cast<size_t>(robot)];
+  const Node& me = nodes_[static_cast<size_t>(node)];
+  const Pose2 T_map_guess = graph_.pose(node);
+  const double since_closure_m = self.travel_m - self.last_closure_travel_m;
+  const double window_m = std::min(lc.max_window_translation_m, lc.window_translation_m + lc.drift_translation_per_m * since_closure_m);
+  const double window_rad = std::min(lc.max_window_rotation_rad, lc.window_rotation_rad + lc.drift_rotation_rad_per_m * since_closure_m);
+
+  // The nearest eligible older node.
+  int best = -1;
+  double best_d = lc.search_radius_m + window_m;
+  for (int k = 0; k < node; ++k) {
+    const Node& other = nodes_[static_cast<size_t>(k)];
+    if (other.robot == robot && me.travel_m - other.travel_m < lc.min_travel_m) continue;
+    const double d = (graph_.pose(k).translation() - T_map_guess.translation()).norm();
+    if (d < best_d) {
+      best_d = d;
+      best = k;
+    }
+  }
+  if (best < 0) return false;
+  ++stats_.loop_attempts;
+
+  // Submap from the candidate's neighbours along its robot's path.
+  const Node& cand = nodes_[static_cast<size_t>(best)];
+  std::vector<std::pair<const ScanCloud*, Pose2>> clouds;
+  for (int k = best; k >= 0 && static_cast<int>(clouds.size()) < lc.submap_max_nodes; --k) {
+    const Node& n = nodes_[static_cast<size_t>(k)];
+    if (n.robot != cand.robot) continue;
+    if (cand.travel_m - n.travel_m > lc.submap_half_travel_m) break;
+    clouds.emplace_back(&n.cloud, graph_.pose(k));
+  }
+  for (int k = best + 1; k < node && static_cast<int>(clouds.size()) < lc.submap_max_nodes; ++k) {
+    const Node& n = nodes_[static_cast<size_t>(k)];
+    if (n.robot != cand.robot) continue;
+    if (n.travel_m - cand.travel_m > lc.submap_half_travel_m) break;
+    if (n.robot == robot && me.travel_m - n.travel_m < lc.min_travel_m) break;
+    clouds.emplace_back(&n.cloud, graph_.pose(k));
+  }
+
+  // Wide search, then ICP with a loose prior.
+  const LocalizerConfig& loc = config_.localizer;
+  LaserScan smoothed;
+  smoothed.geometry = me.scan.geometry;
+  smoothed.ranges_m = loc.smoothing_half_window_beams > 0
+                          ? SmoothRanges(me.scan, loc.smoothing_half_window_beams, loc.smoothing_max_residual_m)
+                          : me.scan.ranges_m;
+  std::vector<Eigen::Vector2d> points = ScanToPoints(smoothed, loc.match_max_range_m);
+  const int max_points = std::max(loc.match_max_points, 1);
+  if (static_cast<int>(points.size()) > max_points) {
+    const size_t stride = (points.size() + max_points - 1) / max_points;
+    size_t kept = 0;
+    for (size_t i = 0; i < points.size(); i += stride) points[kept++] = points[i];
+    points.resize(kept);
+  }
+  if (points.size() < 20) return false;
+  const VirtualScan model = RenderClouds(clouds, T_map_guess, 720, loc.raycast.max_range_m);
+  if (model.hitCount() < 20) return false;
+
+  CorrelativeConfig cc = loc.correlative;
+  cc.window_translation_m = window_m;
+  cc.window_rotation_rad = window_rad;
+  cc.prior_sigma_translation_m = lc.prior_window_fraction * window_m;
+  cc.prior_sigma_rotation_rad = lc.prior_window_fraction * window_rad;
+  const CorrelativeResult searched = MatchCorrelative(points, model, T_map_guess, cc);
+  if (searched.score < lc.min_score) return false;
+  RegistrationConfig rc = loc.registration;
+  rc.prior_sigma_translation_m = 1.0;
+  rc.prior_sigma_rotation_rad = 0.5;
+  const Registration reg = RegisterPointToLine(points, model, searched.T_map_sensor, rc);
+  if (!reg.accepted || reg.inlier_ratio < lc.min_inlier_ratio || reg.rms_m > lc.max_rms_m) return false;
+  // A match the scene leaves loose along some direction (a corridor) slides along it: refused.
+  const double weakest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(reg.information.topLeftCorner<2, 2>()).eigenvalues()(0);
+  if (!(weakest * lc.max_match_sigma_m * lc.max_match_sigma_m >= 1.0)) return false;
+
+  graph_.addEdge({best, node, Between(graph_.pose(best), reg.T_map_sensor),
+                  DiagonalInformation(lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad), lc.loop_robust_scale});
+  graph_.optimize(PoseGraphOptimizeConfig{});
+  ++stats_.loops_closed;
+  return true;
+}
+
+void SequentialSlam::applyCorrections() {
+  const LoopClosureConfig& lc = config_.loop_closure;
+  // Tracking continues in the corrected frame.
+  for (Robot& r : robots_) {
+    if (r.last_node < 0) continue;
+    const Pose2 T_node_sensor = Between(r.T_map_last_node, r.localizer.pose());
+    r.T_map_last_node = graph_.pose(r.last_node);
+    r.localizer.setPose(r.T_map_last_node * T_node_sensor);
+    r.localizer.markIntegrated(r.T_map_last_node);
+  }
+  // Only the map around the robots matters to tracking: the corrections of the nodes near them.
+  double max_m = 0.0, max_rad = 0.0;
+  for (int k = 0; k < graph_.nodeCount(); ++k) {
+    if (lc.rebuild_radius_m > 0.0) {
+      bool near = false;
+      for (const Robot& r : robots_) {
+        near |= r.last_node >= 0 && (graph_.pose(k).translation() - r.T_map_last_node.translation()).norm() <= lc.rebuild_radius_m;
+      }
+      if (!near) continue;
+    }
+    const Pose2 d = Between(mapped_poses_[static_cast<size_t>(k)], graph_.pose(k));
+    max_m = std::max(max_m, std::hypot(d.x, d.y));
+    max_rad = std::max(max_rad, std::abs(d.theta));
+  }
+  if (max_m > lc.rebuild_min_correction_m || max_rad > lc.rebuild_min_correction_rad) {
+    for (Robot& r : robots_) {
+      if (r.last_node >= 0 && r.travel_m - r.last_rebuild_travel_m >= lc.rebuild_every_m) {
+        rebuildMap();
+        for (Robot& q : robots_) q.last_rebuild_travel_m = q.travel_m;
+        break;
+      }
+    }
+  }
+}
+
+void SequentialSlam::rebuildMap() {
+  grid_ = TsdGrid(config_.grid);
+  for (int k = 0; k < graph_.nodeCount(); ++k) {
+    const Node& n = nodes_[static_cast<size_t>(k)];
+    Integrate(grid_, n.scan, graph_.pose(k), config_.integration, n.excluded.empty() ? nullptr : &n.excluded);
+    mapped_poses_[static_cast<size_t>(k)] = graph_.pose(k);
+  }
+  ++stats_.map_rebuilds;
+}
+
+void SequentialSlam::finish() {
+  if (!config_.loop_closure.enabled || graph_.nodeCount() == 0) return;
+  for (int k = 0; k < graph_.nodeCount(); ++k) {
+    const Pose2 d = Between(mapped_poses_[static_cast<size_t>(k)], graph_.pose(k));
+    if (std::hypot(d.x, d.y) > 1e-6 || std::abs(d.theta) > 1e-7) {
+      rebuildMap();
+      return;
+    }
+  }
+}
+
+Pose2 SequentialSlam::correctedPose(const ProcessResult& result) const {
+  if (result.anchor_node < 0) return result.localize.T_map_sensor;
+  return graph_.pose(result.anchor_node) * result.T_node_sensor;
 }
 
 }  // namespace tsdslam::slam

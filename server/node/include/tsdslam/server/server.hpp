@@ -116,6 +116,13 @@ class Server {
 
   mutable WriterPreferringSharedMutex grid_mutex_;
   slam::TsdGrid grid_;
+  // A copy of grid_ for export and snapshots, brought up to date a few partitions per read lock
+  // (syncMirror): a whole-map pass under the lock would hold back a waiting integration, and
+  // every localizer queued behind that writer (the load's p99 latency).
+  mutable std::mutex mirror_mutex_;
+  mutable slam::TsdGrid mirror_;
+  mutable std::vector<uint32_t> mirror_versions_;  // version copied, per partition in allocation order
+  void syncMirror() const;  // with mirror_mutex_ held
 
   mutable std::mutex robots_mutex_;
   std::vector<std::unique_ptr<Robot>> robots_;

@@ -1,12 +1,17 @@
 #pragma once
 // Multi-robot TSD SLAM on one thread: the paper's Algorithm 1 for every robot over one shared
-// map, scans processed in the order given. Used for offline replay and tests; the server runs the
-// same steps on its localize and mapping threads.
+// map, scans processed in the order given, plus loop closure (loop_closure.hpp): every
+// integrated scan is a pose-graph node, and a closure corrects the graph and rebuilds the map.
+// Used for offline replay and tests; the server runs the tracking steps on its localize and
+// mapping threads.
 
+#include <utility>
 #include <vector>
 
 #include "tsdslam/slam/footprint_filter.hpp"
 #include "tsdslam/slam/localizer.hpp"
+#include "tsdslam/slam/loop_closure.hpp"
+#include "tsdslam/slam/pose_graph.hpp"
 #include "tsdslam/slam/slam_config.hpp"
 #include "tsdslam/slam/tsd_grid.hpp"
 
@@ -16,6 +21,18 @@ struct ProcessResult {
   LocalizeResult localize;
   bool integrated = false;
   int beams_on_robots = 0;  // beams left out by the footprint filter
+  /// The scan's pose is T_map_node(anchor_node) * T_node_sensor: ask correctedPose() for it after
+  /// later closures (anchor_node -1 without loop closure: the pose is localize.T_map_sensor).
+  int anchor_node = -1;
+  Pose2 T_node_sensor;
+  bool loop_closed = false;  // this scan closed a loop
+};
+
+struct SequentialSlamStats {
+  int nodes = 0;
+  int loop_attempts = 0;
+  int loops_closed = 0;
+  int map_rebuilds = 0;
 };
 
 class SequentialSlam {
@@ -28,20 +45,50 @@ class SequentialSlam {
   /// Localizes one scan of a robot and integrates it when due (footprint filter applied).
   ProcessResult process(int robot, const LaserScan& scan);
 
+  /// The pose of a processed scan after every correction so far (see ProcessResult).
+  Pose2 correctedPose(const ProcessResult& result) const;
+
+  /// Brings the map in line with the final graph (a rebuild when corrections are pending).
+  void finish();
+
   const TsdGrid& grid() const { return grid_; }
   const Pose2& pose(int robot) const { return robots_[static_cast<size_t>(robot)].localizer.pose(); }
   int robotCount() const { return static_cast<int>(robots_.size()); }
+  const SequentialSlamStats& stats() const { return stats_; }
 
  private:
   struct Robot {
+    explicit Robot(Localizer l) : localizer(std::move(l)) {}
     Localizer localizer;
     bool started = false;
+    int last_node = -1;
+    Pose2 T_map_last_node;          // the last node's pose in the frame tracking runs in
+    double travel_m = 0.0;          // driven so far (over nodes)
+    double last_attempt_travel_m = -1e9;
+    double last_closure_travel_m = 0.0;
+    double last_rebuild_travel_m = 0.0;
   };
+  struct Node {
+    int robot;
+    double travel_m;
+    LaserScan scan;
+    std::vector<uint8_t> excluded;  // footprint filter's beams (empty: none)
+    ScanCloud cloud;                // for submaps (loop closure)
+  };
+
+  bool tryCloseLoop(int robot, int node);
+  void applyCorrections();
+  void rebuildMap();
+
   SlamConfig config_;
   TsdGrid grid_;
   std::vector<Robot> robots_;
   std::vector<Eigen::Vector2d> footprint_;
   std::vector<uint8_t> excluded_;
+  std::vector<Node> nodes_;
+  PoseGraph graph_;
+  std::vector<Pose2> mapped_poses_;  // node poses the map was last built from
+  SequentialSlamStats stats_;
 };
 
 }  // namespace tsdslam::slam

@@ -6,6 +6,7 @@
 #include "tsdslam/slam/footprint_filter.hpp"
 #include "tsdslam/slam/integrator.hpp"
 #include "tsdslam/slam/localizer.hpp"
+#include "tsdslam/slam/loop_closure.hpp"
 #include "tsdslam/slam/occupancy.hpp"
 #include "tsdslam/slam/tsd_grid.hpp"
 
@@ -17,6 +18,7 @@ struct SlamConfig {
   LocalizerConfig localizer;
   OccupancyConfig occupancy;
   FootprintFilterConfig footprint;
+  LoopClosureConfig loop_closure;
   /// Half-size of each robot's square footprint, for the footprint filter.
   double robot_half_size_m = 0.3;
 
@@ -26,6 +28,7 @@ struct SlamConfig {
     if (auto why = integration.validate(); !why.empty()) return "integration: " + why;
     if (auto why = localizer.validate(); !why.empty()) return "localizer: " + why;
     if (auto why = localizer.correlative.validate(); !why.empty()) return "correlative: " + why;
+    if (auto why = loop_closure.validate(); !why.empty()) return "loop_closure: " + why;
     if (!(robot_half_size_m > 0.0)) return "robot_half_size_m must be positive";
     return {};
   }

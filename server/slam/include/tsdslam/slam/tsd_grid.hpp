@@ -105,6 +105,14 @@ class TsdGrid {
   void forEachPartition(F&& visit) const {
     for (const auto& entry : partitions_) visit(entry.px, entry.py, *entry.partition);
   }
+  /// Partitions [begin, end) in allocation order, with their position in it. Partitions are only
+  /// ever appended, so a reader can walk the grid in slices across lock releases.
+  template <typename F>
+  void forEachPartitionIn(size_t begin, size_t end, F&& visit) const {
+    for (size_t k = begin; k < end && k < partitions_.size(); ++k) {
+      visit(k, partitions_[k].px, partitions_[k].py, *partitions_[k].partition);
+    }
+  }
   size_t partitionCount() const { return partitions_.size(); }
   size_t memoryBytes() const;
   bool empty() const { return partitions_.empty(); }

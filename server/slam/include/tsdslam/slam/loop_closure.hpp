@@ -1,0 +1,98 @@
+#pragma once
+// Loop closure over the one shared TSD map (beyond the paper, whose single map only ever grows
+// from the poses tracking gave it, so drift around a loop leaves doubled walls). Every
+// integrated scan becomes a node of a pose graph, chained by the relative motion tracking
+// measured; a new node is matched against a small TSD submap built from the scans around an
+// older node that lies near it (same robot after a long drive, or another robot), with a wide
+// correlative search and ICP, and an accepted match becomes a robust loop edge. The submap is
+// the neighbours' scan points with normals, rendered as a virtual scan from the guess (a
+// z-buffer per ray), so a candidate costs microseconds to build. After the graph is optimized
+// the shared map is rebuilt from the corrected poses.
+//
+// Off by default (tsdslam-offline --loop-closure turns it on): it pays in accuracy but not yet
+// in speed, as every rebuild integrates every scan again. Measured here, defaults otherwise
+// (commands in the README): intel 0.0489 m (0.0745 m without; 0.0497 / 0.0509 / 0.0582 m in
+// frames moved by millimetres, 0.0589-0.0718 m without), 222 closures of which 5 are off by
+// more than 0.1 m against the reference, 42 rebuilds, ~21 scans/s instead of ~390; aces
+// 0.869 m (0.888 m without): its drift outgrows the search window before the first revisit;
+// csail-raw ~12 scans/s instead of ~270. Without the rebuilds intel falls to 0.17 m: tracking
+// then jumps onto its old map while the graph pulls elsewhere.
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "tsdslam/slam/raycaster.hpp"
+#include "tsdslam/slam/scan.hpp"
+
+#include "tsdslam/slam/correlative.hpp"
+#include "tsdslam/slam/pose_graph.hpp"
+#include "tsdslam/slam/registration.hpp"
+
+namespace tsdslam::slam {
+
+struct LoopClosureConfig {
+  bool enabled = false;
+  /// Candidates: older nodes whose estimated position lies within this of the new node, plus
+  /// the search window (drift since the last closure widens both).
+  double search_radius_m = 2.0;
+  /// A node of the same robot is a candidate only after this much driving since it.
+  double min_travel_m = 10.0;
+  /// Attempt a closure for a robot after at most every this much driving.
+  double attempt_every_m = 0.5;
+  /// Submap: the candidate's neighbours within this much driving on each side.
+  double submap_half_travel_m = 3.0;
+  int submap_max_nodes = 21;
+  /// Search window half-widths: base plus drift_per_m times the driving since the robot's last
+  /// closure, capped.
+  double window_translation_m = 0.4;
+  double window_rotation_rad = 0.15;
+  double drift_translation_per_m = 0.02;
+  double drift_rotation_rad_per_m = 0.004;
+  double max_window_translation_m = 1.5;
+  double max_window_rotation_rad = 0.35;
+  /// Acceptance of a match.
+  double min_inlier_ratio = 0.6;
+  double max_rms_m = 0.035;
+  double min_score = 0.15;  // correlative score in [0, 1] (a submap of a few scans scores low)
+  /// ... and the match's translational sigma along its weakest direction (from the ICP
+  /// information) at most this: a corridor match slides along the corridor.
+  double max_match_sigma_m = 0.004;
+  /// Prior of the search towards the guess: this fraction of the window as sigma.
+  double prior_window_fraction = 0.5;
+  /// Uncertainty of the edges: tracking's relative motion per node step, and a loop match.
+  double odometry_sigma_translation_m = 0.05;
+  double odometry_sigma_rotation_rad = 0.01;
+  double loop_sigma_translation_m = 0.05;
+  double loop_sigma_rotation_rad = 0.01;
+  /// Cauchy kernel scale of loop edges, in sigmas.
+  double loop_robust_scale = 3.0;
+  /// Rebuild the map when the optimization moved some node more than this.
+  double rebuild_min_correction_m = 0.02;
+  double rebuild_min_correction_rad = 0.005;
+  /// ... counting only nodes within this of a robot's current position (0: every node).
+  double rebuild_radius_m = 0.0;
+  /// ... but at most once per this much driving of a robot (a rebuild integrates every scan).
+  double rebuild_every_m = 0.0;
+
+  std::string validate() const;
+};
+
+/// A scan's end points and surface normals in the sensor frame (normals face the sensor).
+struct ScanCloud {
+  std::vector<Eigen::Vector2d> points_sensor;
+  std::vector<Eigen::Vector2d> normals_sensor;
+};
+
+/// End points of the returns up to max_range_m, each with the normal of a line fitted through
+/// its neighbours along the scan (points without a clean fit are dropped).
+ScanCloud MakeScanCloud(const LaserScan& scan, double max_range_m);
+
+/// A virtual scan of the clouds (each placed at its T_map_sensor) seen from T_map_view: for each
+/// of `rays` rays over the full circle the nearest point facing the view, within max_range_m.
+VirtualScan RenderClouds(const std::vector<std::pair<const ScanCloud*, Pose2>>& clouds,
+                         const Pose2& T_map_view, int rays, double max_range_m);
+
+}  // namespace tsdslam::slam

@@ -1,0 +1,110 @@
+#include "tsdslam/slam/loop_closure.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace tsdslam::slam {
+
+std::string LoopClosureConfig::validate() const {
+  std::ostringstream why;
+  if (!(search_radius_m > 0.0 && min_travel_m >= 0.0 && attempt_every_m >= 0.0))
+    why << "search_radius_m must be positive, min_travel_m and attempt_every_m >= 0";
+  else if (!(submap_half_travel_m > 0.0 && submap_max_nodes >= 1))
+    why << "submap_half_travel_m must be positive and submap_max_nodes >= 1";
+  else if (!(window_translation_m > 0.0 && window_rotation_rad > 0.0 && max_window_translation_m >= window_translation_m &&
+             max_window_rotation_rad >= window_rotation_rad && drift_translation_per_m >= 0.0 && drift_rotation_rad_per_m >= 0.0))
+    why << "search windows must be positive, their maxima no smaller, drift rates >= 0";
+  else if (!(min_inlier_ratio >= 0.0 && min_inlier_ratio <= 1.0 && max_rms_m > 0.0 && min_score >= 0.0))
+    why << "min_inlier_ratio outside [0, 1], or max_rms_m not positive";
+  else if (!(odometry_sigma_translation_m > 0.0 && odometry_sigma_rotation_rad > 0.0 && loop_sigma_translation_m > 0.0 &&
+             loop_sigma_rotation_rad > 0.0 && loop_robust_scale >= 0.0))
+    why << "edge sigmas must be positive and loop_robust_scale >= 0";
+  else if (!(rebuild_min_correction_m >= 0.0 && rebuild_min_correction_rad >= 0.0))
+    why << "rebuild thresholds must be >= 0";
+  return why.str();
+}
+
+ScanCloud MakeScanCloud(const LaserScan& scan, double max_range_m) {
+  ScanCloud cloud;
+  const int n = scan.geometry.beam_count;
+  std::vector<Eigen::Vector2d> p(static_cast<size_t>(n));
+  std::vector<uint8_t> valid(static_cast<size_t>(n), 0);
+  for (int i = 0; i < n; ++i) {
+    if (!scan.isReturn(i)) continue;
+    const double r = scan.ranges_m[static_cast<size_t>(i)];
+    if (r > max_range_m) continue;
+    const double a = scan.geometry.angleOf(i);
+    p[static_cast<size_t>(i)] = {r * std::cos(a), r * std::sin(a)};
+    valid[static_cast<size_t>(i)] = 1;
+  }
+  constexpr int kHalf = 2;
+  for (int i = 0; i < n; ++i) {
+    if (!valid[static_cast<size_t>(i)]) continue;
+    const Eigen::Vector2d& c = p[static_cast<size_t>(i)];
+    // Neighbours along the scan that lie close to the point (not across a depth jump).
+    const double reach = std::max(0.1, 0.05 * c.norm());
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    int count = 0;
+    for (int k = std::max(0, i - kHalf); k <= std::min(n - 1, i + kHalf); ++k) {
+      if (!valid[static_cast<size_t>(k)] || (p[static_cast<size_t>(k)] - c).norm() > reach) continue;
+      mean += p[static_cast<size_t>(k)];
+      ++count;
+    }
+    if (count < 3) continue;
+    mean /= count;
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (int k = std::max(0, i - kHalf); k <= std::min(n - 1, i + kHalf); ++k) {
+      if (!valid[static_cast<size_t>(k)] || (p[static_cast<size_t>(k)] - c).norm() > reach) continue;
+      const Eigen::Vector2d d = p[static_cast<size_t>(k)] - mean;
+      cov += d * d.transpose();
+    }
+    // Normal: eigenvector of the smaller eigenvalue of the 2x2 covariance (closed form).
+    const double a = cov(0, 0), b = cov(0, 1), d = cov(1, 1);
+    const double tr = a + d, det = a * d - b * b;
+    const double l_small = 0.5 * tr - std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+    const double l_big = tr - l_small;
+    if (!(l_big > 0.0) || l_small > 0.1 * l_big) continue;  // not a line
+    Eigen::Vector2d normal = std::abs(b) > 1e-12 ? Eigen::Vector2d(b, l_small - a) : (a < d ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1));
+    normal.normalize();
+    if (normal.dot(c) > 0.0) normal = -normal;  // towards the sensor
+    cloud.points_sensor.push_back(c);
+    cloud.normals_sensor.push_back(normal);
+  }
+  return cloud;
+}
+
+VirtualScan RenderClouds(const std::vector<std::pair<const ScanCloud*, Pose2>>& clouds,
+                         const Pose2& T_map_view, int rays, double max_range_m) {
+  VirtualScan model;
+  model.T_map_sensor = T_map_view;
+  model.geometry.beam_count = rays;
+  model.geometry.angle_increment_rad = 2.0 * M_PI / rays;
+  model.geometry.angle_min_rad = -M_PI;
+  model.geometry.range_max_m = max_range_m;
+  model.hits.assign(static_cast<size_t>(rays), RayHit{});
+  const Eigen::Vector2d origin = T_map_view.translation();
+  for (const auto& [cloud, T_map_sensor] : clouds) {
+    const Pose2 T_view_sensor = Between(T_map_view, T_map_sensor);
+    const Eigen::Matrix2d R = T_view_sensor.rotation();
+    const Eigen::Vector2d t = T_view_sensor.translation();
+    const Eigen::Matrix2d R_map = T_map_sensor.rotation();
+    for (size_t k = 0; k < cloud->points_sensor.size(); ++k) {
+      const Eigen::Vector2d q = R * cloud->points_sensor[k] + t;  // in the view frame
+      const Eigen::Vector2d nq = R * cloud->normals_sensor[k];
+      const double range = q.norm();
+      if (range < 1e-3 || range > max_range_m || nq.dot(q) >= 0.0) continue;  // facing away
+      const long j = std::lround((std::atan2(q.y(), q.x()) + M_PI) / model.geometry.angle_increment_rad) % rays;
+      RayHit& hit = model.hits[static_cast<size_t>(j)];
+      if (hit.hit && hit.range_m <= range) continue;
+      hit.hit = true;
+      hit.range_m = range;
+      hit.point_map = T_map_sensor * cloud->points_sensor[k];
+      hit.normal_map = R_map * cloud->normals_sensor[k];
+    }
+  }
+  (void)origin;
+  return model;
+}
+
+}  // namespace tsdslam::slam

@@ -1,0 +1,135 @@
+#include "tsdslam/slam/pose_graph.hpp"
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+
+namespace tsdslam::slam {
+
+int PoseGraph::addNode(const Pose2& T_map_node) {
+  poses_.push_back(T_map_node);
+  return static_cast<int>(poses_.size()) - 1;
+}
+
+void PoseGraph::addEdge(const PoseGraphEdge& edge) { edges_.push_back(edge); }
+
+void PoseGraph::addPrior(int node, const Pose2& T_map_node, const Eigen::Matrix3d& information) {
+  priors_.push_back({node, T_map_node, information});
+}
+
+namespace {
+
+// Residual of T_i_j measured as Z: the pose of node j seen from i, compared with Z, in Z's frame.
+Eigen::Vector3d EdgeError(const Pose2& Ti, const Pose2& Tj, const Pose2& Z) {
+  const Pose2 E = Z.inverse() * Between(Ti, Tj);
+  return {E.x, E.y, E.theta};
+}
+
+double Chi2(const Eigen::Vector3d& e, const Eigen::Matrix3d& info) { return e.dot(info * e); }
+
+// Cauchy weight for a chi2 with kernel scale c (in sigmas).
+double RobustWeight(double chi2, double c) {
+  if (c <= 0.0) return 1.0;
+  return 1.0 / (1.0 + chi2 / (c * c));
+}
+
+}  // namespace
+
+double PoseGraph::edgeChi2(const PoseGraphEdge& edge) const {
+  return Chi2(EdgeError(pose(edge.from), pose(edge.to), edge.T_from_to), edge.information);
+}
+
+PoseGraphOptimizeResult PoseGraph::optimize(const PoseGraphOptimizeConfig& config) {
+  PoseGraphOptimizeResult result;
+  const int n = nodeCount();
+  if (n == 0) return result;
+  auto total_chi2 = [&]() {
+    double chi2 = 0.0;
+    for (const PoseGraphEdge& e : edges_) chi2 += edgeChi2(e);
+    return chi2;
+  };
+  result.initial_chi2 = total_chi2();
+  std::vector<Eigen::Triplet<double>> triplets;
+  Eigen::VectorXd b(3 * n);
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
+  bool pattern_analyzed = false;
+  for (int iteration = 0; iteration < config.max_iterations; ++iteration) {
+    triplets.clear();
+    triplets.reserve(edges_.size() * 36 + priors_.size() * 9 + static_cast<size_t>(n) * 3);
+    b.setZero();
+    for (const PoseGraphEdge& edge : edges_) {
+      const Pose2& Ti = pose(edge.from);
+      const Pose2& Tj = pose(edge.to);
+      const Eigen::Vector3d e = EdgeError(Ti, Tj, edge.T_from_to);
+      // Jacobians of e = [Rz^T (Ri^T (tj - ti) - tz); thj - thi - thz].
+      const Eigen::Matrix2d RzT = edge.T_from_to.rotation().transpose();
+      const Eigen::Matrix2d RiT = Ti.rotation().transpose();
+      Eigen::Matrix2d dRiT;  // d(Ri^T)/d(theta_i)
+      const double c = std::cos(Ti.theta), s = std::sin(Ti.theta);
+      dRiT << -s, c, -c, -s;
+      const Eigen::Vector2d dt = Tj.translation() - Ti.translation();
+      Eigen::Matrix3d A = Eigen::Matrix3d::Zero(), B = Eigen::Matrix3d::Zero();
+      A.topLeftCorner<2, 2>() = -RzT * RiT;
+      A.topRightCorner<2, 1>() = RzT * dRiT * dt;
+      A(2, 2) = -1.0;
+      B.topLeftCorner<2, 2>() = RzT * RiT;
+      B(2, 2) = 1.0;
+      const double w = RobustWeight(Chi2(e, edge.information), edge.robust_scale);
+      const Eigen::Matrix3d info = w * edge.information;
+      const Eigen::Matrix3d Hii = A.transpose() * info * A, Hij = A.transpose() * info * B,
+                            Hjj = B.transpose() * info * B;
+      const int i3 = 3 * edge.from, j3 = 3 * edge.to;
+      for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) {
+          triplets.emplace_back(i3 + r, i3 + k, Hii(r, k));
+          triplets.emplace_back(j3 + r, j3 + k, Hjj(r, k));
+          triplets.emplace_back(i3 + r, j3 + k, Hij(r, k));
+          triplets.emplace_back(j3 + k, i3 + r, Hij(r, k));
+        }
+      }
+      b.segment<3>(i3) += A.transpose() * info * e;
+      b.segment<3>(j3) += B.transpose() * info * e;
+    }
+    for (const Prior& prior : priors_) {
+      const Pose2 E = Between(prior.T_map_node, pose(prior.node));
+      const Eigen::Vector3d e(E.x, E.y, E.theta);
+      // d e / d x_node ~ [R0^T 0; 0 1] (R0 the prior's rotation).
+      Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
+      J.topLeftCorner<2, 2>() = prior.T_map_node.rotation().transpose();
+      const Eigen::Matrix3d H = J.transpose() * prior.information * J;
+      const int i3 = 3 * prior.node;
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k < 3; ++k) triplets.emplace_back(i3 + r, i3 + k, H(r, k));
+      b.segment<3>(i3) += J.transpose() * prior.information * e;
+    }
+    // A tiny damping keeps nodes that nothing constrains (none, normally) solvable.
+    for (int k = 0; k < 3 * n; ++k) triplets.emplace_back(k, k, 1e-9);
+    Eigen::SparseMatrix<double> H(3 * n, 3 * n);
+    H.setFromTriplets(triplets.begin(), triplets.end());
+    if (!pattern_analyzed) {
+      solver.analyzePattern(H);
+      pattern_analyzed = true;
+    }
+    solver.factorize(H);
+    if (solver.info() != Eigen::Success) return result;
+    const Eigen::VectorXd dx = solver.solve(-b);
+    if (solver.info() != Eigen::Success || !dx.allFinite()) return result;
+    double max_t = 0.0, max_r = 0.0;
+    for (int k = 0; k < n; ++k) {
+      Pose2& p = poses_[static_cast<size_t>(k)];
+      p.x += dx(3 * k);
+      p.y += dx(3 * k + 1);
+      p.theta = WrapAngle(p.theta + dx(3 * k + 2));
+      max_t = std::max(max_t, std::hypot(dx(3 * k), dx(3 * k + 1)));
+      max_r = std::max(max_r, std::abs(dx(3 * k + 2)));
+    }
+    result.iterations = iteration + 1;
+    result.solved = true;
+    if (max_t < config.converged_translation_m && max_r < config.converged_rotation_rad) break;
+  }
+  result.final_chi2 = total_chi2();
+  return result;
+}
+
+}  // namespace tsdslam::slam
