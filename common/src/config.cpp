@@ -136,6 +136,8 @@ std::vector<Field> Fields(slam::SlamConfig* c) {
       Bind("loop_closure", "rebuild_min_correction_m", &lc.rebuild_min_correction_m, "rebuild the map when a correction moved some pose more than this ..."),
       Bind("loop_closure", "rebuild_min_correction_rad", &lc.rebuild_min_correction_rad, "... or turned it more than this"),
       Bind("loop_closure", "rebuild_radius_m", &lc.rebuild_radius_m, "... counting only poses within this of a robot's current position (0: all)"),
+      Bind("loop_closure", "rebuild_max_range_m", &lc.rebuild_max_range_m, "a rebuild during the run integrates returns up to this range only (0: integration.max_range_m)"),
+      Bind("loop_closure", "rebuild_local_m", &lc.rebuild_local_m, "... and only scans taken within this of a robot (0: all); the map is rebuilt whole at the end"),
       Bind("loop_closure", "rebuild_every_m", &lc.rebuild_every_m, "... at most once per this much driving of a robot (a rebuild integrates every scan again)"),
       Bind("occupancy", "min_weight", &c->occupancy.min_weight, "cells with less weight stay unknown in the exported grid"),
       Bind("footprint", "margin_m", &c->footprint.margin_m, "beams ending this close in front of another robot count as hitting it"),

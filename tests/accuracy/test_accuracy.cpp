@@ -56,12 +56,12 @@ TEST(Accuracy, IntelWithOdometry) {
   EXPECT_LE(run.failed, 2);
 }
 
-// With loop closure (tsdslam-offline --loop-closure). Measured: 0.0489 m, 0.57 deg.
+// With loop closure (tsdslam-offline --loop-closure). Measured: 0.0460 m, 0.57 deg.
 TEST(Accuracy, IntelWithLoopClosure) {
   const LogRun run = RunLog("intel", true, {}, true);
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
   EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
-  EXPECT_LT(run.errors.translation_mean_m, 0.055);
+  EXPECT_LT(run.errors.translation_mean_m, 0.05);
   EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
 }
 

@@ -206,7 +206,7 @@ void SequentialSlam::applyCorrections() {
   if (max_m > lc.rebuild_min_correction_m || max_rad > lc.rebuild_min_correction_rad) {
     for (Robot& r : robots_) {
       if (r.last_node >= 0 && r.travel_m - r.last_rebuild_travel_m >= lc.rebuild_every_m) {
-        rebuildMap();
+        rebuildMap(false);
         for (Robot& q : robots_) q.last_rebuild_travel_m = q.travel_m;
         break;
       }
@@ -214,11 +214,24 @@ void SequentialSlam::applyCorrections() {
   }
 }
 
-void SequentialSlam::rebuildMap() {
+void SequentialSlam::rebuildMap(bool full) {
+  const LoopClosureConfig& lc = config_.loop_closure;
+  IntegrationConfig integration = config_.integration;
+  if (!full && lc.rebuild_max_range_m > 0.0) {
+    integration.max_range_m = std::min(integration.max_range_m, lc.rebuild_max_range_m);
+    integration.no_return_clear_m = std::min(integration.no_return_clear_m, integration.max_range_m);
+  }
   grid_ = TsdGrid(config_.grid);
   for (int k = 0; k < graph_.nodeCount(); ++k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
-    Integrate(grid_, n.scan, graph_.pose(k), config_.integration, n.excluded.empty() ? nullptr : &n.excluded);
+    if (!full && lc.rebuild_local_m > 0.0) {
+      bool near = false;
+      for (const Robot& r : robots_) {
+        near |= r.last_node >= 0 && (graph_.pose(k).translation() - r.T_map_last_node.translation()).norm() <= lc.rebuild_local_m;
+      }
+      if (!near) continue;
+    }
+    Integrate(grid_, n.scan, graph_.pose(k), integration, n.excluded.empty() ? nullptr : &n.excluded);
     mapped_poses_[static_cast<size_t>(k)] = graph_.pose(k);
   }
   ++stats_.map_rebuilds;
@@ -229,7 +242,7 @@ void SequentialSlam::finish() {
   for (int k = 0; k < graph_.nodeCount(); ++k) {
     const Pose2 d = Between(mapped_poses_[static_cast<size_t>(k)], graph_.pose(k));
     if (std::hypot(d.x, d.y) > 1e-6 || std::abs(d.theta) > 1e-7) {
-      rebuildMap();
+      rebuildMap(true);
       return;
     }
   }

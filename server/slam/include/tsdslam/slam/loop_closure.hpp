@@ -10,13 +10,15 @@
 // the shared map is rebuilt from the corrected poses.
 //
 // Off by default (tsdslam-offline --loop-closure turns it on): it pays in accuracy but not yet
-// in speed, as every rebuild integrates every scan again. Measured here, defaults otherwise
-// (commands in the README): intel 0.0489 m (0.0745 m without; 0.0497 / 0.0509 / 0.0582 m in
-// frames moved by millimetres, 0.0589-0.0718 m without), 222 closures of which 5 are off by
-// more than 0.1 m against the reference, 42 rebuilds, ~21 scans/s instead of ~390; aces
-// 0.869 m (0.888 m without): its drift outgrows the search window before the first revisit;
-// csail-raw ~12 scans/s instead of ~270. Without the rebuilds intel falls to 0.17 m: tracking
-// then jumps onto its old map while the graph pulls elsewhere.
+// in speed, as a rebuild integrates scans again. During the run a rebuild is local (the scans
+// taken within rebuild_local_m of a robot, returns up to rebuild_max_range_m): tracking needs a
+// consistent map around the robot, and a local one tracks better than the whole map (intel
+// 0.0489 m with whole rebuilds, 0.0460 m with local ones); the whole map is rebuilt at the end.
+// Measured here (README has the commands): intel 0.0460 m / 0.57 deg (0.0745 m without loop
+// closure), 228 closures; aces 0.58 m (0.89 m without; chaotic, 0.59-0.80 m as settings move:
+// its drift outgrows the search window before most revisits); csail-raw ~59 scans/s instead of
+// ~270, most of it in rebuilds. Without any rebuild during the run intel falls to 0.17 m:
+// tracking jumps onto its old map while the graph pulls elsewhere.
 
 #include <string>
 #include <utility>
@@ -70,10 +72,15 @@ struct LoopClosureConfig {
   /// Cauchy kernel scale of loop edges, in sigmas.
   double loop_robust_scale = 3.0;
   /// Rebuild the map when the optimization moved some node more than this.
-  double rebuild_min_correction_m = 0.02;
-  double rebuild_min_correction_rad = 0.005;
+  double rebuild_min_correction_m = 0.03;
+  double rebuild_min_correction_rad = 0.008;
   /// ... counting only nodes within this of a robot's current position (0: every node).
-  double rebuild_radius_m = 0.0;
+  double rebuild_radius_m = 12.0;
+  /// A rebuild during the run integrates returns up to this range only (0: the integration's
+  /// own), and only the scans taken within rebuild_local_m of a robot (0: all); the map is
+  /// rebuilt whole at the end (finish()).
+  double rebuild_max_range_m = 6.0;
+  double rebuild_local_m = 12.0;
   /// ... but at most once per this much driving of a robot (a rebuild integrates every scan).
   double rebuild_every_m = 0.0;
 

@@ -78,7 +78,7 @@ class SequentialSlam {
 
   bool tryCloseLoop(int robot, int node);
   void applyCorrections();
-  void rebuildMap();
+  void rebuildMap(bool full);  // full: every scan at its whole range (else see rebuild_max_range_m)
 
   SlamConfig config_;
   TsdGrid grid_;
