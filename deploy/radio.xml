@@ -7,6 +7,9 @@
      - Peers: set TSDSLAM_PEER to the base station's address so discovery works where multicast
        does not cross the radio.
      - MaxRexmit bounds a retransmit burst so repairs never flood the radio queue.
+     - SPDPInterval 5s (Cyclone's default is 30 s): a participant whose first announcement the
+       link lost is found 5 s later, not 30 s (the robot's map subscriber, a participant of its
+       own, got no tiles in 3 of 13 jammed-link runs before); about 0.5 kbit/s per participant.
      Pick it for links from about 128 kbit/s to a few Mbit/s with up to ~10 % loss. -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain id="any">
@@ -20,6 +23,7 @@
       <Tag>${TSDSLAM_DDS_TAG:-tsdslam}</Tag>
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>
+      <SPDPInterval>5s</SPDPInterval>
       <Peers><Peer Address="${TSDSLAM_PEER:-127.0.0.1}"/></Peers>
     </Discovery>
     <Internal>

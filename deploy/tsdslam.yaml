@@ -53,10 +53,26 @@ localizer:
   use_correlative: true
   # a return ending this much in front of the mapped surface on its bearing contradicts observed free space
   contradiction_margin_m: 0.3
-  # registration guard: above this fraction of contradicting returns the scan is not trusted (pose = prediction, no integration)
+  # a failed registration is integrated at the prediction only up to this fraction of contradicting returns
   guard_max_contradiction_ratio: 0.45
-  # after a guarded scan, integrate again only after this many clean scans in a row (0: guard off)
-  guard_resume_scans: 0
+  # registration guard (tilted LIDAR): a suspended robot integrates again after this many clean scans in a row (0: guard off)
+  guard_resume_scans: 10
+  # guard evidence per scan: phantom ratio (capped) minus this; also the most phantoms a clean scan has
+  guard_phantom_bias: 0.025
+  # a scan's phantom ratio adds at most this to the evidence
+  guard_phantom_cap: 0.08
+  # above this evidence the robot is suspended (nothing integrated, reported lost)
+  guard_suspend_evidence: 0.12
+  # a clean scan contradicts the map with at most this fraction of its returns
+  guard_resume_max_contradiction_ratio: 0.2
+  # a phantom's beam kept its range within this since its reference scan ...
+  phantom_range_tolerance_m: 0.05
+  # ... while the reference end point lies this far off the surface seen now ...
+  phantom_min_offset_m: 0.1
+  # ... plus this fraction of the travel since the reference
+  phantom_odometry_error: 0.15
+  # only phantoms on surfaces at least this wide count (a robot keeping pace ahead is narrower)
+  phantom_min_width_m: 1
   # with odometry, ICP from the prediction first and the correlative search only when that fails (faster, less accurate on intel)
   icp_first: false
   # with icp_first, also search when ICP matched less than this fraction of the points
@@ -129,6 +145,64 @@ correlative:
   prior_sigma_rotation_rad: 0.05
   # score lost per squared sigma away from the prediction
   prior_weight: 0.01
+
+loop_closure:
+  # match new scans against submaps around older, nearby poses and correct the pose graph and the map
+  enabled: false
+  # older poses within this (plus the search window) of a new one are candidates
+  search_radius_m: 2
+  # a robot's own pose is a candidate only after this much driving since it
+  min_travel_m: 10
+  # attempt a closure after at most every this much driving
+  attempt_every_m: 0.5
+  # the submap holds the candidate's neighbours within this much driving on each side
+  submap_half_travel_m: 3
+  # scans in a submap at most
+  submap_max_nodes: 21
+  # search half-width right after a closure
+  window_translation_m: 0.4
+  # search half-angle right after a closure
+  window_rotation_rad: 0.15
+  # the half-width grows by this per metre driven since the last closure
+  drift_translation_per_m: 0.02
+  # the half-angle grows by this per metre driven since the last closure
+  drift_rotation_rad_per_m: 0.004
+  # cap of the search half-width
+  max_window_translation_m: 1.5
+  # cap of the search half-angle
+  max_window_rotation_rad: 0.35
+  # a match is accepted with at least this fraction of the scan matched ...
+  min_inlier_ratio: 0.6
+  # ... a point-to-line RMS of at most this ...
+  max_rms_m: 0.035
+  # ... and a correlative score (0..1) of at least this
+  min_score: 0.15
+  # ... and a translational sigma of at most this along its weakest direction (corridors slide)
+  max_match_sigma_m: 0.004
+  # the search's prior towards the guess has this fraction of the window as sigma
+  prior_window_fraction: 0.5
+  # uncertainty of tracking's motion between two consecutive graph nodes
+  odometry_sigma_translation_m: 0.05
+  # ... its heading
+  odometry_sigma_rotation_rad: 0.01
+  # uncertainty of a loop match
+  loop_sigma_translation_m: 0.05
+  # ... its heading
+  loop_sigma_rotation_rad: 0.01
+  # Cauchy kernel scale of loop edges in sigmas (0: plain least squares)
+  loop_robust_scale: 3
+  # rebuild the map when a correction moved some pose more than this ...
+  rebuild_min_correction_m: 0.03
+  # ... or turned it more than this
+  rebuild_min_correction_rad: 0.008
+  # ... counting only poses within this of a robot's current position (0: all)
+  rebuild_radius_m: 12
+  # a rebuild during the run integrates returns up to this range only (0: integration.max_range_m)
+  rebuild_max_range_m: 6
+  # ... and only scans taken within this of a robot (0: all); the map is rebuilt whole at the end
+  rebuild_local_m: 12
+  # ... at most once per this much driving of a robot (a rebuild integrates every scan again)
+  rebuild_every_m: 0
 
 occupancy:
   # cells with less weight stay unknown in the exported grid

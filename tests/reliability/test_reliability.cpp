@@ -86,6 +86,22 @@ TEST(Reliability, ASilentRobotIsReportedLostAndRecoversWhenItReturns) {
   EXPECT_LE(ate.rmse_m, 0.05);
 }
 
+// The "registration failures" count of `robot` in tsdslam-server's closing summary, -1 if absent.
+int RegistrationFailures(const std::string& server_log, const std::string& robot) {
+  std::istringstream lines(server_log);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind(robot + ": ", 0) != 0) continue;
+    const size_t end = line.rfind(" registration failures");
+    if (end == std::string::npos) continue;
+    const size_t begin = line.rfind(' ', end - 1);
+    return std::stoi(line.substr(begin + 1, end - begin - 1));
+  }
+  return -1;
+}
+
+// With the default settings: the registration guard suspends r2 while its LIDAR sees the floor
+// and reports it lost (its scans count as registration failures), and r2 resumes after the
+// fault (15 s to 35 s).
 TEST(Reliability, ATiltedLidarOnOneRobotLeavesTheOthersAndTheMapIntact) {
   const std::string base = ::testing::TempDir() + "/tsdslam-tilt-" + std::to_string(getpid());
   std::filesystem::remove_all(base);
@@ -109,6 +125,22 @@ TEST(Reliability, ATiltedLidarOnOneRobotLeavesTheOthersAndTheMapIntact) {
   const int tilt = slam::CountOccupied(common::ReadMapServer(base + "/tilt/map.yaml"));
   ASSERT_GT(clean, 1000);
   EXPECT_LE(std::abs(tilt - clean), 0.02 * clean) << "occupied cells: " << tilt << " vs " << clean;
+
+  // The guard caught r2 (about 200 of its 400 scans in the fault see the floor) and nobody else.
+  const std::string tilt_log = ReadText(base + "/tilt/server.log");
+  const std::string clean_log = ReadText(base + "/clean/server.log");
+  EXPECT_GE(RegistrationFailures(tilt_log, "r2"), 100) << tilt_log;
+  EXPECT_LE(RegistrationFailures(tilt_log, "r2"), 300) << tilt_log;
+  for (const std::string robot : {"r1", "r3"}) EXPECT_EQ(RegistrationFailures(tilt_log, robot), 0) << tilt_log;
+  for (const std::string robot : {"r1", "r2", "r3"}) EXPECT_EQ(RegistrationFailures(clean_log, robot), 0) << clean_log;
+  // r2 re-localized after the fault: its poses from 37 s on are accurate again.
+  common::Trajectory after;
+  for (const auto& p : common::ReadTum(base + "/tilt/r2.tum")) {
+    if (p.stamp_s >= 37.0) after.push_back(p);
+  }
+  const common::AteResult ate = common::AbsoluteTrajectoryError(after, common::ReadTum(base + "/tilt/r2.gt.tum"), false, 0.001);
+  EXPECT_GT(ate.matched, 400);
+  EXPECT_LE(ate.rmse_m, 0.05);
 }
 
 }  // namespace

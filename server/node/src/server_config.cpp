@@ -93,6 +93,9 @@ std::string ServerConfig::validate() const {
   if (!(map_publish_rate_hz > 0.0 && map_publish_rate_hz <= 50.0)) {
     return "server.map_publish_rate_hz must be in (0, 50]";
   }
+  if (slam.loop_closure.enabled) {
+    return "loop_closure.enabled: loop closure runs in tsdslam-offline only, not in the server yet";
+  }
   if (!(status_rate_hz > 0.0 && status_rate_hz <= 50.0)) return "server.status_rate_hz must be in (0, 50]";
   if (!(silent_after_s > 0.0)) return "server.silent_after_s must be positive";
   if (pose_batch < 0 || pose_batch > 16) return "server.pose_batch must be in [0, 16]";

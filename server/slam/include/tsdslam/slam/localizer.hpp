@@ -6,6 +6,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "tsdslam/slam/correlative.hpp"
 #include "tsdslam/slam/pose2.hpp"
@@ -73,15 +74,63 @@ struct LocalizerConfig {
   /// map there (on aces 2.3 m -> 1.9 m, mean over shifted frames; intel never fails).
   bool integrate_unregistered = true;
 
-  /// Registration guard (the paper's Section 6.2: a LIDAR tilted towards the floor). A return
-  /// that ends more than contradiction_margin_m in front of the surface the map predicts on its
-  /// bearing contradicts observed free space. When more than guard_max_contradiction_ratio of
-  /// the returns do, nothing is integrated until guard_resume_scans clean scans in a row (0, the
-  /// default, disables the guard: on the intel log, real clutter contradicts up to ~0.6 of a
-  /// scan's returns, so a threshold that catches a tilted LIDAR early also starves the map).
+  /// A return that ends more than contradiction_margin_m in front of the surface the map
+  /// predicts on its bearing, in a cell the map has seen free, contradicts observed free space.
   double contradiction_margin_m = 0.3;
+  /// A failed registration is dead-reckoned (integrate_unregistered) only up to this fraction of
+  /// contradicting returns; the guard below does not use it.
   double guard_max_contradiction_ratio = 0.45;
-  int guard_resume_scans = 0;
+
+  /// Registration guard (the paper's Section 6.2: a LIDAR tilted towards the floor), on by
+  /// default. It does not act on the contradiction ratio alone: real clutter contradicts as many
+  /// returns as a tilted LIDAR does. What sets a tilted scan plane apart is that it meets the
+  /// floor on a line that moves with the robot. The guard counts phantoms: contradicting returns
+  /// whose beam has kept its range (within phantom_range_tolerance_m) since a reference scan,
+  /// although the reference end point, seen from here, lies more than phantom_min_offset_m +
+  /// phantom_odometry_error * (travel since the reference) off the surface the scan now shows
+  /// around the return. A fixed surface would still pass through it: a wall parallel to the
+  /// motion keeps its ranges, but also its place. Motion comes from the scans' odometry when
+  /// they carry it, so that registration errors do not look like motion; a beam's reference
+  /// restarts when its range changes and after 2 to 3.2 m of travel. Only phantoms on surfaces
+  /// at least phantom_min_width_m wide count (another robot or a person keeping pace in front
+  /// of the sensor moves with it too). Evidence accumulates per scan: evidence = max(0,
+  /// evidence + min(phantom_ratio, guard_phantom_cap) - guard_phantom_bias), so that at least
+  /// three scans in a row must show phantoms. Above guard_suspend_evidence the robot is
+  /// suspended: nothing is integrated, and a scan that is not clean is reported as a failed
+  /// registration (registration.failure "guard: ..."; the server then reports the robot lost)
+  /// with the pose at the odometry prediction. Clean: registered, phantoms of any width on at
+  /// most guard_phantom_bias of the returns, at most guard_resume_max_contradiction_ratio of
+  /// them contradicting. Integration resumes after guard_resume_scans clean scans in a row
+  /// (guard_resume_scans 0 disables the guard).
+  ///
+  /// Measured with these defaults by printing contradiction_ratio and phantom_ratio of every
+  /// localized scan of `tsdslam-offline --log ../shared/datasets/NAME.clf` and of
+  /// `deploy/run-sim.sh --scenario deploy/worlds/demo-office{,-tilt}.yaml` (temporary
+  /// instrumentation, not in the code):
+  /// - contradiction ratio, p50 / p90 / max: intel 0.069 / 0.30 / 0.66 (909 scans), aces
+  ///   0.31 / 0.80 / 1.0 (439), csail-raw 0.073 / 0.51 / 1.0 (685); the simulated office without
+  ///   fault at most 0.032; r2 with its LIDAR pitched down 8 degrees, floor in view, 0.10 to 0.50
+  ///   (p50 0.22). A threshold on it cannot tell the two apart.
+  /// - phantom ratio: 0 in every scan of intel, aces, csail-raw and of the robots without a
+  ///   fault (never suspended; intel 0.0745 m and aces 0.888 m as with the guard off). Without
+  ///   the width condition (and with references restarting after 1 m) it reached 0.046 (intel),
+  ///   0.125 (aces), 0.024 (csail-raw), and 0.10 for a robot following another 1.2 m ahead at
+  ///   the same speed, which then spent half its scans suspended. r2 driving with the floor in
+  ///   view: p50 0.17, p90 0.48; turning on the spot: p90 0.23.
+  /// - r2: suspended 0.3 s after the floor came into view (15.0 s) and 1.5 s after at 24.95 s
+  ///   (turning on the spot, then starting off), resumed 0.35 s and 0.45 s after it left the view
+  ///   (fault over at 35.0 s); 150 to 200 scans reported lost; its ATE RMSE 0.003 to 0.005 m.
+  /// tests/slam/test_localizer.cpp (Localizer.GuardSuspends...) asserts a figure: 3 cells of
+  /// floor in the map with the guard, 551 without.
+  int guard_resume_scans = 10;
+  double guard_phantom_bias = 0.025;
+  double guard_phantom_cap = 0.08;
+  double guard_suspend_evidence = 0.12;
+  double guard_resume_max_contradiction_ratio = 0.2;
+  double phantom_range_tolerance_m = 0.05;
+  double phantom_min_offset_m = 0.1;
+  double phantom_odometry_error = 0.15;
+  double phantom_min_width_m = 1.0;
 
   std::string validate() const;
 };
@@ -98,8 +147,12 @@ struct LocalizeResult {
   /// Fraction of the returns that contradict observed free space (see the guard above); computed
   /// only when the guard is on or a failed registration may be dead-reckoned, NaN otherwise.
   double contradiction_ratio = std::numeric_limits<double>::quiet_NaN();
-  /// The guard holds integration back (this scan contradicts the map, or too few clean scans
-  /// have followed one that did).
+  /// Fraction of the returns that are phantoms (contradicting returns that moved with the
+  /// sensor, see the guard above); computed only when the guard is on, NaN otherwise.
+  double phantom_ratio = std::numeric_limits<double>::quiet_NaN();
+  /// The guard holds integration back: the robot is suspended (see the guard above). While
+  /// suspended, a scan that is not clean also has registration.accepted false (failure
+  /// "guard: ...") and T_map_sensor at the prediction.
   bool guarded = false;
 };
 
@@ -118,12 +171,34 @@ class Localizer {
 
  private:
   ScanGeometry modelGeometry(const ScanGeometry& sensor) const;
+  /// Fraction of the returns (of `returns` counted by the contradiction check) among the
+  /// contradicting beams that are phantoms on surfaces at least phantom_min_width_m wide (those
+  /// of any width to *any_width_ratio), then restarts the beam references that changed.
+  /// T_frame_sensor: the sensor's pose in the odometry frame (in_odometry) or the map.
+  double phantomRatio(const LaserScan& scan, const Pose2& T_frame_sensor, bool in_odometry,
+                      const std::vector<int>& contradicting, int returns, double* any_width_ratio);
+  void resetPhantomTracks();
 
   LocalizerConfig config_;
   Pose2 T_map_sensor_;
   std::optional<Pose2> last_odom_;
   std::optional<Pose2> last_integrated_;
-  int clean_scans_needed_ = 0;  // guard: clean scans still needed before integrating again
+  // Guard state.
+  bool suspended_ = false;
+  double phantom_evidence_ = 0.0;
+  int clean_scans_needed_ = 0;  // while suspended: clean scans still needed before integrating
+  std::vector<int> contradicting_;  // scratch: the beams of the last scan that contradict the map
+  // Per beam, where its present range was first seen: the end point and the sensor position in
+  // the frame of tracks_in_odometry_ (odometry or map); range NaN: no reference.
+  struct BeamTrack {
+    float range_m = std::numeric_limits<float>::quiet_NaN();
+    float x = 0.0f, y = 0.0f;                 // end point
+    float sensor_x = 0.0f, sensor_y = 0.0f;   // sensor position then
+  };
+  std::vector<BeamTrack> tracks_;
+  bool tracks_in_odometry_ = false;
+  double tracked_angle_min_rad_ = 0.0, tracked_angle_increment_rad_ = 0.0;
+  std::vector<float> beam_cos_, beam_sin_;  // of the tracked geometry's beams
 };
 
 }  // namespace tsdslam::slam
