@@ -75,6 +75,8 @@ localizer:
   phantom_min_width_m: 1
   # with odometry, ICP from the prediction first and the correlative search only when that fails (faster, less accurate on intel)
   icp_first: false
+  # icp_first by itself for streams whose scans come at most this far apart on average (0: never)
+  icp_first_max_interval_s: 0.1
   # with icp_first, also search when ICP matched less than this fraction of the points
   icp_first_min_inlier_ratio: 0.7
   # correlative window half-width without odometry

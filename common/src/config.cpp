@@ -86,6 +86,7 @@ std::vector<Field> Fields(slam::SlamConfig* c) {
       Bind("localizer", "phantom_odometry_error", &l.phantom_odometry_error, "... plus this fraction of the travel since the reference"),
       Bind("localizer", "phantom_min_width_m", &l.phantom_min_width_m, "only phantoms on surfaces at least this wide count (a robot keeping pace ahead is narrower)"),
       Bind("localizer", "icp_first", &l.icp_first, "with odometry, ICP from the prediction first and the correlative search only when that fails (faster, less accurate on intel)"),
+      Bind("localizer", "icp_first_max_interval_s", &l.icp_first_max_interval_s, "icp_first by itself for streams whose scans come at most this far apart on average (0: never)"),
       Bind("localizer", "icp_first_min_inlier_ratio", &l.icp_first_min_inlier_ratio, "with icp_first, also search when ICP matched less than this fraction of the points"),
       Bind("localizer", "no_odometry_window_translation_m", &l.no_odometry_window_translation_m, "correlative window half-width without odometry"),
       Bind("localizer", "no_odometry_window_rotation_rad", &l.no_odometry_window_rotation_rad, "correlative window half-angle without odometry"),

@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <random>
 
 #include "sim_test_util.hpp"
 #include "tsdslam/common/map_io.hpp"
@@ -198,3 +200,27 @@ TEST(WorldIo, BadPicturesAreErrors) {
 
 }  // namespace
 }  // namespace tsdslam::sim
+
+// SimulateScan tests each beam against the walls binned by bearing; CastWorldRay against every
+// wall. Over 200 poses in the office (1081 beams each) the two agree exactly.
+TEST(SimulateScan, BinnedWallsGiveTheSameRangesAsEveryWall) {
+  const tsdslam::sim::World world = tsdslam::sim::MakeOfficeWorld();
+  const tsdslam::sim::LidarModel lidar = tsdslam::sim::Hokuyo1081();
+  std::mt19937 rng(3), poses(11);
+  std::uniform_real_distribution<double> ux(0.3, 19.7), uy(0.3, 11.7), ut(-M_PI, M_PI);
+  int compared = 0, differing = 0;
+  for (int k = 0; k < 200; ++k) {
+    const tsdslam::slam::Pose2 T{ux(poses), uy(poses), ut(poses)};
+    const tsdslam::slam::LaserScan scan = tsdslam::sim::SimulateScan(world, T, lidar, rng, 0.0);
+    for (int i = 0; i < lidar.geometry.beam_count; ++i) {
+      const double a = T.theta + lidar.geometry.angleOf(i);
+      double r = tsdslam::sim::CastWorldRay(world, T.translation(), {std::cos(a), std::sin(a)});
+      if (!(r < lidar.geometry.range_max_m)) r = std::numeric_limits<double>::infinity();
+      const float expected = static_cast<float>(r);
+      ++compared;
+      if (!(scan.ranges_m[static_cast<size_t>(i)] == expected)) ++differing;
+    }
+  }
+  RecordProperty("beams_compared", compared);
+  EXPECT_EQ(differing, 0) << "of " << compared;
+}

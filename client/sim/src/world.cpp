@@ -50,6 +50,56 @@ std::vector<RelativeSegment> RelativeTo(const World& world, const Eigen::Vector2
   return out;
 }
 
+// The segments seen from the origin, binned by bearing: a beam only tests the segments whose
+// angular extent (plus a margin) covers its bin. Same hits as testing every segment (the nearest
+// of the candidates is the nearest of all), a few tests per beam instead of every wall.
+class AngularIndex {
+ public:
+  static constexpr int kBins = 720;
+  explicit AngularIndex(const std::vector<RelativeSegment>& segments) : start_(kBins + 1, 0) {
+    constexpr double kBin = 2.0 * M_PI / kBins;
+    constexpr double kMargin = 1e-3;  // rad, beyond atan2's rounding
+    std::vector<std::pair<int, int>> ranges(segments.size());  // first bin, bin count
+    for (size_t k = 0; k < segments.size(); ++k) {
+      const RelativeSegment& g = segments[k];
+      const double a0 = std::atan2(g.py, g.px), a1 = std::atan2(g.py + g.dy, g.px + g.dx);
+      double span = a1 - a0;  // signed, the short way round (a segment subtends less than pi)
+      if (span > M_PI) span -= 2.0 * M_PI;
+      if (span < -M_PI) span += 2.0 * M_PI;
+      const double lo = (span >= 0.0 ? a0 : a1) - kMargin;
+      const double width = std::abs(span) + 2.0 * kMargin;
+      // A segment through (or next to) the origin may cover any bearing: every bin.
+      const bool everywhere = std::hypot(g.px, g.py) < 1e-6 || std::hypot(g.px + g.dx, g.py + g.dy) < 1e-6 ||
+                              width >= M_PI - 1e-3;
+      const int first = everywhere ? 0 : static_cast<int>(std::floor((lo + M_PI) / kBin));
+      const int count = everywhere ? kBins : std::min(kBins, static_cast<int>(std::ceil(width / kBin)) + 1);
+      ranges[k] = {first, count};
+      for (int b = 0; b < count; ++b) ++start_[static_cast<size_t>(Wrap(first + b)) + 1];
+    }
+    for (int b = 0; b < kBins; ++b) start_[static_cast<size_t>(b) + 1] += start_[static_cast<size_t>(b)];
+    ids_.resize(start_.back());
+    std::vector<int> fill(start_.begin(), start_.end() - 1);
+    for (size_t k = 0; k < segments.size(); ++k) {
+      for (int b = 0; b < ranges[k].second; ++b) ids_[static_cast<size_t>(fill[static_cast<size_t>(Wrap(ranges[k].first + b))]++)] = static_cast<int>(k);
+    }
+  }
+  void candidates(const std::vector<RelativeSegment>& segments, double angle_rad,
+                  std::vector<RelativeSegment>* out) const {
+    constexpr double kBin = 2.0 * M_PI / kBins;
+    const double wrapped = std::remainder(angle_rad, 2.0 * M_PI);  // [-pi, pi]
+    const int bin = Wrap(static_cast<int>(std::floor((wrapped + M_PI) / kBin)));
+    out->clear();
+    for (int j = start_[static_cast<size_t>(bin)]; j < start_[static_cast<size_t>(bin) + 1]; ++j) {
+      out->push_back(segments[static_cast<size_t>(ids_[static_cast<size_t>(j)])]);
+    }
+  }
+
+ private:
+  static int Wrap(int bin) { return ((bin % kBins) + kBins) % kBins; }
+  std::vector<int> start_;  // bin b holds ids_[start_[b], start_[b + 1])
+  std::vector<int> ids_;
+};
+
 // A straight wall from a to b with doors of kDoorM centred at the given distances from a.
 void AddWallWithDoors(World& world, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                       const std::vector<double>& door_centres_m) {
@@ -150,13 +200,16 @@ slam::LaserScan SimulateScan(const World& world, const slam::Pose2& T_world_sens
   scan.ranges_m.assign(static_cast<size_t>(std::max(g.beam_count, 0)), no_return);
 
   const std::vector<RelativeSegment> segments = RelativeTo(world, T_world_sensor.translation());
+  const AngularIndex index(segments);
+  std::vector<RelativeSegment> candidates;
   std::normal_distribution<double> noise(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   const bool noisy = lidar.range_noise_sigma_m > 0.0;
   const bool dropouts = lidar.dropout_probability > 0.0;
   for (int i = 0; i < g.beam_count; ++i) {
     const double angle = T_world_sensor.theta + g.angleOf(i);
-    double range = NearestHit(segments, std::cos(angle), std::sin(angle));
+    index.candidates(segments, angle, &candidates);
+    double range = NearestHit(candidates, std::cos(angle), std::sin(angle));
     // Both draws happen for every beam, so that beam i's error does not depend on the scene.
     const bool dropped = dropouts && uniform(rng) < lidar.dropout_probability;
     const double error_m = noisy ? lidar.range_noise_sigma_m * noise(rng) : 0.0;

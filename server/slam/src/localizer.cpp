@@ -33,6 +33,7 @@ std::string LocalizerConfig::validate() const {
   else if (match_max_points < 0) why << "match_max_points must be >= 0";
   else if (!(raycast.max_range_m > 0.0)) why << "raycast.max_range_m must be positive";
   else if (!(icp_first_min_inlier_ratio >= 0.0 && icp_first_min_inlier_ratio <= 1.0)) why << "icp_first_min_inlier_ratio outside [0, 1]";
+  else if (!(icp_first_max_interval_s >= 0.0)) why << "icp_first_max_interval_s must be >= 0";
   return why.str();
 }
 
@@ -230,6 +231,13 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
   result.T_map_sensor_guess = guess;
   result.T_map_sensor = guess;
   result.prealignment.T_map_sensor = guess;
+  if (last_stamp_s_ && scan.stamp_s > *last_stamp_s_) {
+    const double interval = scan.stamp_s - *last_stamp_s_;
+    mean_interval_s_ = mean_interval_s_ < 0.0 ? interval : 0.9 * mean_interval_s_ + 0.1 * interval;
+  }
+  last_stamp_s_ = scan.stamp_s;
+  const bool fast_stream = config_.icp_first_max_interval_s > 0.0 && mean_interval_s_ > 0.0 &&
+                           mean_interval_s_ <= config_.icp_first_max_interval_s;
 
   if (grid.empty()) {
     result.seeded = true;
@@ -264,7 +272,7 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
   // search only when that does not hold up.
   bool search = config_.use_correlative;
   bool registered = false;
-  if (predicted && search && config_.icp_first) {
+  if (predicted && search && (config_.icp_first || fast_stream)) {
     result.registration = RegisterPointToLine(points, model, guess, rc);
     registered = true;
     search = !result.registration.accepted ||

@@ -29,6 +29,12 @@ struct LocalizerConfig {
   /// intel 0.077 m instead of 0.063 m (mean over shifted frames), so off by default.
   bool icp_first = false;
   double icp_first_min_inlier_ratio = 0.7;
+  /// ... and on by itself for a stream whose scans come at most this far apart (a running mean
+  /// of the intervals: 10 Hz or faster; 0: never): between such scans the robot moves a few
+  /// centimetres, well inside ICP's basin, and the search mostly confirms the prediction at the
+  /// cost of about half of a localization. Keyframe logs (intel, aces, csail-raw: seconds apart)
+  /// are unaffected.
+  double icp_first_max_interval_s = 0.1;
   /// Check of the search against the prediction (with odometry): when the searched pose lies
   /// more than prediction_check_min_sigma prior sigmas from the prediction (0: always), ICP
   /// also runs from the prediction and the result with the larger inliers - weight * (squared
@@ -183,6 +189,8 @@ class Localizer {
   Pose2 T_map_sensor_;
   std::optional<Pose2> last_odom_;
   std::optional<Pose2> last_integrated_;
+  std::optional<double> last_stamp_s_;
+  double mean_interval_s_ = -1.0;  // running mean of the scan intervals (< 0: none yet)
   // Guard state.
   bool suspended_ = false;
   double phantom_evidence_ = 0.0;
