@@ -524,11 +524,40 @@ void Server::localizeLoop(Robot* robot) {
       const bool founding = robot->scans_seen == 0 && robot->config.T_map_sensor_start &&
                             map_age_s <= config_.founding_window_s;
       robot->scans_seen++;
+      // Beams ending on another robot are not matched either: a robot passing close by would
+      // pull the registration along with it (in the soak, one slid 1.3 m with a passing robot).
+      slam::LaserScan masked;
+      const slam::LaserScan* to_localize = &item.scan;
+      {
+        std::vector<slam::RobotFootprint> others;
+        slam::Pose2 T_map_last;
+        {
+          std::lock_guard<std::mutex> lock(robots_mutex_);
+          for (auto& r : robots_) {
+            std::lock_guard<std::mutex> robot_lock(r->mutex);
+            if (r.get() == robot) {
+              T_map_last = r->T_map_sensor;
+            } else if (r->has_pose) {
+              others.push_back({r->T_map_sensor, slam::SquareFootprint(r->config.footprint_half_size_m)});
+            }
+          }
+        }
+        if (!others.empty()) {
+          std::vector<uint8_t> on_robots(item.scan.ranges_m.size(), 0);
+          if (slam::MarkBeamsOnRobots(item.scan, T_map_last, others, config_.slam.footprint, &on_robots) > 0) {
+            masked = item.scan;
+            for (size_t i = 0; i < on_robots.size(); ++i) {
+              if (on_robots[i] != 0) masked.ranges_m[i] = std::numeric_limits<float>::infinity();
+            }
+            to_localize = &masked;
+          }
+        }
+      }
       slam::LocalizeResult result;
       {
         static const slam::TsdGrid kEmptyGrid;
         std::shared_lock<WriterPreferringSharedMutex> lock(grid_mutex_);
-        result = robot->localizer->localize(founding ? kEmptyGrid : grid_, item.scan);
+        result = robot->localizer->localize(founding ? kEmptyGrid : grid_, *to_localize);
         int64_t expected = 0;
         if (result.seeded) map_seed_time_ns_.compare_exchange_strong(expected, now_ns);
       }
