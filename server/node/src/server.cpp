@@ -529,19 +529,8 @@ void Server::localizeLoop(Robot* robot) {
       slam::LaserScan masked;
       const slam::LaserScan* to_localize = &item.scan;
       {
-        std::vector<slam::RobotFootprint> others;
         slam::Pose2 T_map_last;
-        {
-          std::lock_guard<std::mutex> lock(robots_mutex_);
-          for (auto& r : robots_) {
-            std::lock_guard<std::mutex> robot_lock(r->mutex);
-            if (r.get() == robot) {
-              T_map_last = r->T_map_sensor;
-            } else if (r->has_pose) {
-              others.push_back({r->T_map_sensor, slam::SquareFootprint(r->config.footprint_half_size_m)});
-            }
-          }
-        }
+        const std::vector<slam::RobotFootprint> others = otherFootprints(robot, &T_map_last, nullptr);
         if (!others.empty()) {
           std::vector<uint8_t> on_robots(item.scan.ranges_m.size(), 0);
           if (slam::MarkBeamsOnRobots(item.scan, T_map_last, others, config_.slam.footprint, &on_robots) > 0) {
@@ -658,20 +647,8 @@ void Server::mappingLoop() {
       mapping_busy_ = 1;
     }
     // Footprints of every other robot at its current pose (Algorithm 4).
-    std::vector<slam::RobotFootprint> others;
     bool enabled = true;
-    {
-      std::lock_guard<std::mutex> lock(robots_mutex_);
-      for (auto& r : robots_) {
-        std::lock_guard<std::mutex> robot_lock(r->mutex);
-        if (r.get() == item->robot) {
-          enabled = r->slam_enabled;
-          continue;
-        }
-        if (!r->has_pose) continue;
-        others.push_back({r->T_map_sensor, slam::SquareFootprint(r->config.footprint_half_size_m)});
-      }
-    }
+    const std::vector<slam::RobotFootprint> others = otherFootprints(item->robot, nullptr, &enabled);
     if (enabled) {
       excluded.assign(item->scan.ranges_m.size(), 0);
       slam::MarkBeamsOnRobots(item->scan, item->T_map_sensor, others, config_.slam.footprint,
@@ -928,6 +905,22 @@ ServerStats Server::stats(bool with_trajectories) const {
   s.map_tiles_published = tiles_published_;
   s.map_version = map_version_;
   return s;
+}
+
+std::vector<slam::RobotFootprint> Server::otherFootprints(const Robot* self, slam::Pose2* T_map_self,
+                                                          bool* self_enabled) const {
+  std::vector<slam::RobotFootprint> others;
+  std::lock_guard<std::mutex> lock(robots_mutex_);
+  for (const auto& r : robots_) {
+    std::lock_guard<std::mutex> robot_lock(r->mutex);
+    if (r.get() == self) {
+      if (T_map_self != nullptr) *T_map_self = r->T_map_sensor;
+      if (self_enabled != nullptr) *self_enabled = r->slam_enabled;
+    } else if (r->has_pose) {
+      others.push_back({r->T_map_sensor, slam::SquareFootprint(r->config.footprint_half_size_m)});
+    }
+  }
+  return others;
 }
 
 void Server::syncMirror() const {

@@ -37,6 +37,26 @@ std::string LocalizerConfig::validate() const {
   return why.str();
 }
 
+LaserScan SmoothedForMatching(const LaserScan& scan, const LocalizerConfig& config) {
+  if (config.smoothing_half_window_beams <= 0) return scan;
+  LaserScan smoothed;
+  smoothed.stamp_s = scan.stamp_s;
+  smoothed.geometry = scan.geometry;
+  smoothed.ranges_m = SmoothRanges(scan, config.smoothing_half_window_beams, config.smoothing_max_residual_m);
+  return smoothed;
+}
+
+std::vector<Eigen::Vector2d> MatchPoints(const LaserScan& smoothed, const LocalizerConfig& config) {
+  std::vector<Eigen::Vector2d> points = ScanToPoints(smoothed, config.match_max_range_m);
+  if (config.match_max_points > 0 && static_cast<int>(points.size()) > config.match_max_points) {
+    const size_t stride = (points.size() + config.match_max_points - 1) / config.match_max_points;
+    size_t kept = 0;
+    for (size_t i = 0; i < points.size(); i += stride) points[kept++] = points[i];
+    points.resize(kept);
+  }
+  return points;
+}
+
 Localizer::Localizer(const LocalizerConfig& config, const Pose2& T_map_sensor_start)
     : config_(config), T_map_sensor_(T_map_sensor_start) {}
 
@@ -246,21 +266,7 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
     return result;
   }
 
-  std::vector<Eigen::Vector2d> points;
-  if (config_.smoothing_half_window_beams > 0) {
-    LaserScan smoothed;
-    smoothed.geometry = scan.geometry;
-    smoothed.ranges_m = SmoothRanges(scan, config_.smoothing_half_window_beams, config_.smoothing_max_residual_m);
-    points = ScanToPoints(smoothed, config_.match_max_range_m);
-  } else {
-    points = ScanToPoints(scan, config_.match_max_range_m);
-  }
-  if (config_.match_max_points > 0 && static_cast<int>(points.size()) > config_.match_max_points) {
-    const size_t stride = (points.size() + config_.match_max_points - 1) / config_.match_max_points;
-    size_t kept = 0;
-    for (size_t i = 0; i < points.size(); i += stride) points[kept++] = points[i];
-    points.resize(kept);
-  }
+  const std::vector<Eigen::Vector2d> points = MatchPoints(SmoothedForMatching(scan, config_), config_);
   const VirtualScan model = Raycast(grid, guess, modelGeometry(scan.geometry), config_.raycast);
   RegistrationConfig rc = config_.registration;
   const bool predicted = have_odometry && predicted_from_odometry;

@@ -83,7 +83,6 @@ VirtualScan RenderClouds(const std::vector<std::pair<const ScanCloud*, Pose2>>& 
   model.geometry.angle_min_rad = -M_PI;
   model.geometry.range_max_m = max_range_m;
   model.hits.assign(static_cast<size_t>(rays), RayHit{});
-  const Eigen::Vector2d origin = T_map_view.translation();
   for (const auto& [cloud, T_map_sensor] : clouds) {
     const Pose2 T_view_sensor = Between(T_map_view, T_map_sensor);
     const Eigen::Matrix2d R = T_view_sensor.rotation();
@@ -103,7 +102,6 @@ VirtualScan RenderClouds(const std::vector<std::pair<const ScanCloud*, Pose2>>& 
       hit.normal_map = R_map * cloud->normals_sensor[k];
     }
   }
-  (void)origin;
   return model;
 }
 

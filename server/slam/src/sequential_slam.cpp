@@ -7,7 +7,6 @@
 
 #include "tsdslam/slam/correlative.hpp"
 #include "tsdslam/slam/integrator.hpp"
-#include "tsdslam/slam/raycaster.hpp"
 #include "tsdslam/slam/registration.hpp"
 
 namespace tsdslam::slam {
@@ -70,14 +69,11 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     graph_.addPrior(node, T_map_sensor, DiagonalInformation(1e-3, 1e-4));
   }
   {
+    // Smoothed once: the node's cloud (for submaps) and its points (for closing loops).
     const LocalizerConfig& loc = config_.localizer;
-    LaserScan smoothed;
-    smoothed.geometry = scan.geometry;
-    smoothed.ranges_m = loc.smoothing_half_window_beams > 0
-                            ? SmoothRanges(scan, loc.smoothing_half_window_beams, loc.smoothing_max_residual_m)
-                            : scan.ranges_m;
+    const LaserScan smoothed = SmoothedForMatching(scan, loc);
     nodes_.push_back({robot, self.travel_m, scan, excluded ? *excluded : std::vector<uint8_t>{},
-                      MakeScanCloud(smoothed, loc.match_max_range_m)});
+                      MakeScanCloud(smoothed, loc.match_max_range_m), MatchPoints(smoothed, loc)});
   }
   self.last_node = node;
   self.T_map_last_node = T_map_sensor;
@@ -139,19 +135,7 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
 
   // Wide search, then ICP with a loose prior.
   const LocalizerConfig& loc = config_.localizer;
-  LaserScan smoothed;
-  smoothed.geometry = me.scan.geometry;
-  smoothed.ranges_m = loc.smoothing_half_window_beams > 0
-                          ? SmoothRanges(me.scan, loc.smoothing_half_window_beams, loc.smoothing_max_residual_m)
-                          : me.scan.ranges_m;
-  std::vector<Eigen::Vector2d> points = ScanToPoints(smoothed, loc.match_max_range_m);
-  const int max_points = std::max(loc.match_max_points, 1);
-  if (static_cast<int>(points.size()) > max_points) {
-    const size_t stride = (points.size() + max_points - 1) / max_points;
-    size_t kept = 0;
-    for (size_t i = 0; i < points.size(); i += stride) points[kept++] = points[i];
-    points.resize(kept);
-  }
+  const std::vector<Eigen::Vector2d>& points = me.points;
   if (points.size() < 20) return false;
   const VirtualScan model = RenderClouds(clouds, T_map_guess, 720, loc.raycast.max_range_m);
   if (model.hitCount() < 20) return false;

@@ -27,6 +27,7 @@
 #include "tsdslam/server/server_config.hpp"
 #include "tsdslam/server/shared_mutex.hpp"
 #include "tsdslam/server/snapshot.hpp"
+#include "tsdslam/slam/footprint_filter.hpp"
 #include "tsdslam/slam/localizer.hpp"
 #include "tsdslam/slam/tsd_grid.hpp"
 
@@ -93,6 +94,10 @@ class Server {
 
  private:
   struct Robot;
+  /// The footprints of every robot but `self` that has a pose; self's pose and whether its SLAM
+  /// is on go to the optional outputs. Takes robots_mutex_ and each robot's mutex.
+  std::vector<slam::RobotFootprint> otherFootprints(const Robot* self, slam::Pose2* T_map_self,
+                                                    bool* self_enabled) const;
   struct MappingItem;
 
   Robot* findRobot(const std::string& name);

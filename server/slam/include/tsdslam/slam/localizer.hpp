@@ -141,6 +141,13 @@ struct LocalizerConfig {
   std::string validate() const;
 };
 
+/// The scan as matching sees it: ranges denoised along surfaces (SmoothRanges with the
+/// config's smoothing settings; the scan itself when smoothing is off).
+LaserScan SmoothedForMatching(const LaserScan& scan, const LocalizerConfig& config);
+/// The end points that enter matching: returns of `smoothed` up to match_max_range_m, evenly
+/// subsampled to at most match_max_points (0: all).
+std::vector<Eigen::Vector2d> MatchPoints(const LaserScan& smoothed, const LocalizerConfig& config);
+
 struct LocalizeResult {
   Pose2 T_map_sensor;          // the best estimate, never NaN
   Pose2 T_map_sensor_guess;    // the prediction registration started from

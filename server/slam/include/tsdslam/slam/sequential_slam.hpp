@@ -74,6 +74,7 @@ class SequentialSlam {
     LaserScan scan;
     std::vector<uint8_t> excluded;  // footprint filter's beams (empty: none)
     ScanCloud cloud;                // for submaps (loop closure)
+    std::vector<Eigen::Vector2d> points;  // MatchPoints of the scan, for closing loops
   };
 
   bool tryCloseLoop(int robot, int node);
