@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
     cc.link_profile = profile;
     cc.compact_ranges = !raw_ranges;
     cc.slam_enabled = !slam_off;
-    cc.min_rate_hz = min_rate_hz;
+    cc.rate.min_rate_hz = min_rate_hz;
     if (!dds_config.empty()) cc.dds_config = common::ReadTextFile(dds_config);
     if (!replay.empty()) {
       log = common::ReadCarmenLog(replay);

@@ -64,7 +64,7 @@ struct RobotClient::Dds {
   std::map<uint32_t, Sent> sent;  // seq -> send time and stamp
 };
 
-RobotClient::RobotClient(const ClientConfig& config) : config_(config) {
+RobotClient::RobotClient(const ClientConfig& config) : config_(config), rate_(config.rate) {
   if (auto why = dds::ValidateRobotName(config.robot); !why.empty()) throw std::invalid_argument(why);
   if (auto why = config.geometry.validate(); !why.empty()) throw std::invalid_argument(why);
   dds_ = std::make_unique<Dds>(config_, dds::ParseLinkProfile(config.link_profile));
@@ -103,41 +103,10 @@ uint32_t RobotClient::publishScan(const slam::LaserScan& scan) {
 }
 
 bool RobotClient::offerScan(const slam::LaserScan& scan) {
-  bool send = true;
+  bool send = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    // Once per second of scan time: judge the link from the poses of the last window.
-    if (scan.stamp_s - window_start_stamp_s_ >= 1.0) {
-      if (window_sent_ >= 3) {
-        std::vector<double> l = window_latencies_s_;
-        std::sort(l.begin(), l.end());
-        const double median_s = l.empty() ? 1e9 : l[l.size() / 2];
-        const double loss = 1.0 - static_cast<double>(window_answered_) / window_sent_;
-        const double window_rate_hz = static_cast<double>(window_sent_) /
-                                      std::max(1e-3, scan.stamp_s - window_start_stamp_s_);
-        const double current = rate_hz_ > 0.0 ? rate_hz_ : window_rate_hz;
-        if (median_s > config_.congested_latency_s || loss > config_.congested_loss_ratio) {
-          rate_hz_ = std::max(config_.min_rate_hz, 0.5 * current);
-        } else if (rate_hz_ > 0.0) {
-          rate_hz_ *= 1.25;
-          const double ceiling = config_.max_rate_hz > 0.0 ? config_.max_rate_hz : 1e9;
-          if (rate_hz_ >= std::min(ceiling, 1.5 * window_rate_hz + 1.0) && config_.max_rate_hz <= 0.0) {
-            rate_hz_ = 0.0;  // back to every scan
-          } else {
-            rate_hz_ = std::min(rate_hz_, ceiling);
-          }
-        }
-      }
-      window_start_stamp_s_ = scan.stamp_s;
-      window_sent_ = window_answered_ = 0;
-      window_latencies_s_.clear();
-    }
-    const double rate = rate_hz_ > 0.0 ? rate_hz_ : config_.max_rate_hz;
-    if (rate > 0.0 && scan.stamp_s - last_offered_sent_stamp_s_ < 1.0 / rate - 1e-6) send = false;
-    if (send) {
-      last_offered_sent_stamp_s_ = scan.stamp_s;
-      window_sent_++;
-    }
+    send = rate_.offer(scan.stamp_s);
   }
   if (send) publishScan(scan);
   return send;
@@ -145,7 +114,7 @@ bool RobotClient::offerScan(const slam::LaserScan& scan) {
 
 double RobotClient::currentRateHz() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return rate_hz_ > 0.0 ? rate_hz_ : std::numeric_limits<double>::infinity();
+  return rate_.rateHz();
 }
 
 void RobotClient::onPose(std::function<void(const PoseUpdate&)> callback) {
@@ -202,8 +171,7 @@ void RobotClient::receiveLoop() {
           std::lock_guard<std::mutex> lock(mutex_);
           latest_ = u;
           counters_.poses_received++;
-          window_answered_++;
-          if (std::isfinite(u.latency_s)) window_latencies_s_.push_back(u.latency_s);
+          rate_.onAnswer(u.latency_s);
           callback = callback_;
         }
         if (callback) callback(u);

@@ -21,6 +21,7 @@
 
 #include <Eigen/Core>
 
+#include "tsdslam/client/rate_controller.hpp"
 #include "tsdslam/slam/pose2.hpp"
 #include "tsdslam/slam/occupancy_grid.hpp"
 #include "tsdslam/slam/scan.hpp"
@@ -42,15 +43,10 @@ struct ClientConfig {
   bool slam_enabled = true;
   /// Compact range encoding (common/range_codec.hpp); false: 2 bytes per beam.
   bool compact_ranges = true;
-  /// Adaptive scan rate for offerScan: when poses come back late (median latency above
-  /// congested_latency_s) or missing (more than congested_loss_ratio of the scans of the last
-  /// second unanswered), the rate halves, down to min_rate_hz; when the link is clear it grows by
-  /// a quarter per second up to max_rate_hz (0: every scan). The server bridges the gaps with
-  /// odometry (its prediction spans however many scans were skipped).
-  double min_rate_hz = 2.0;
-  double max_rate_hz = 0.0;
-  double congested_latency_s = 0.25;
-  double congested_loss_ratio = 0.5;
+  /// Adaptive scan rate for offerScan (rate_controller.hpp): when poses come back late or missing
+  /// the rate drops, down to rate.min_rate_hz; when the link is clear it grows back. The server
+  /// bridges the gaps with odometry (its prediction spans however many scans were skipped).
+  RateControlConfig rate;
 };
 
 /// A pose the server sent for one of this robot's scans.
@@ -107,11 +103,7 @@ class RobotClient {
   ClientCounters counters_;
   uint32_t next_seq_ = 0;
   // Adaptive rate (offerScan's thread, under mutex_ where the receive thread also writes).
-  double rate_hz_ = 0.0;  // 0: unthrottled
-  double last_offered_sent_stamp_s_ = -1e300;
-  double window_start_stamp_s_ = -1e300;
-  uint64_t window_sent_ = 0, window_answered_ = 0;
-  std::vector<double> window_latencies_s_;
+  RateController rate_;
   std::atomic<bool> running_{true};
   std::thread thread_;
 };

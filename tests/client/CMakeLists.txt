@@ -1,0 +1,3 @@
+tsdslam_add_test(test_client
+  SOURCES test_rate_controller.cpp
+  LIBS tsdslam::client)
