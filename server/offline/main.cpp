@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-odom", no_odom, "ignore the odometry in the logs (correlative search instead)");
   app.add_flag("--loop-closure", loop_closure,
                "close loops: pose graph over every integrated scan, matches against submaps of older nearby "
-               "scans, the map rebuilt after corrections (intel 0.049 m instead of 0.075 m, ~20x slower)");
+               "scans, the map rebuilt after corrections (intel 0.047 m instead of 0.075 m, ~2.5x slower)");
   app.add_flag("--dump-config", dump_config, "print the effective settings as YAML and exit");
   app.add_flag("--quiet", quiet, "no progress lines");
   CLI11_PARSE(app, argc, argv);
@@ -176,8 +176,9 @@ int main(int argc, char** argv) {
     }
   }
   if (diagnostics != nullptr) std::fclose(diagnostics);
-  // Every pose as the final pose graph has it, and the map built from those poses.
-  slam_system.finish();
+  // Every pose as the final pose graph has it, and (when a map is written) the map rebuilt from
+  // those poses; the trajectory needs only the graph.
+  if (!map_prefix.empty()) slam_system.finish();
   for (Robot& r : robots) {
     for (size_t k = 0; k < r.results.size(); ++k) r.trajectory[k].pose = slam_system.correctedPose(r.results[k]);
   }

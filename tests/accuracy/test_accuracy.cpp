@@ -15,6 +15,7 @@ namespace {
 struct LogRun {
   common::RelationErrors errors;
   int failed = 0;
+  slam::SequentialSlamStats stats;
 };
 
 /// Runs the default settings over a log whose whole frame (the odometry and so the start pose)
@@ -40,6 +41,7 @@ LogRun RunLog(const std::string& name, bool use_odometry, const slam::Pose2& T_s
     if (!result.localize.seeded && !result.localize.registration.accepted) ++run.failed;
     trajectory.push_back({scan.stamp_s, result.localize.T_map_sensor});
   }
+  run.stats = slam_system.stats();  // before the final rebuild
   slam_system.finish();
   for (size_t k = 0; k < results.size(); ++k) trajectory[k].pose = slam_system.correctedPose(results[k]);
   run.errors = common::EvaluateRelations(trajectory, common::ReadRelations(dir + "/" + name + ".rel"));
@@ -56,13 +58,18 @@ TEST(Accuracy, IntelWithOdometry) {
   EXPECT_LE(run.failed, 2);
 }
 
-// With loop closure (tsdslam-offline --loop-closure). Measured: 0.0460 m, 0.57 deg.
+// With loop closure (tsdslam-offline --loop-closure). Measured: 0.0471 m, 0.56 deg, 231 loops
+// closed, 15 map rebuilds during the run (71 before corrections that move the map around the
+// robot rigidly moved the grid's frame instead).
 TEST(Accuracy, IntelWithLoopClosure) {
   const LogRun run = RunLog("intel", true, {}, true);
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
+  RecordProperty("map_rebuilds", std::to_string(run.stats.map_rebuilds));
   EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
   EXPECT_LT(run.errors.translation_mean_m, 0.05);
   EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
+  EXPECT_GE(run.stats.loops_closed, 150);
+  EXPECT_LE(run.stats.map_rebuilds, 30);
 }
 
 // ACES: long corridors seen end-on, ranges quantized to 5 cm. Measured: 0.89 m, 1.7 deg (over

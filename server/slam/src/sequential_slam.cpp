@@ -36,7 +36,7 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   const bool loops = config_.loop_closure.enabled;
   if (loops && self.last_node >= 0) {
     result.anchor_node = self.last_node;
-    result.T_node_sensor = Between(self.T_map_last_node, result.localize.T_map_sensor);
+    result.T_node_sensor = Between(self.T_grid_last_node, result.localize.T_map_sensor);
   }
   if (!result.localize.integrate) return result;
 
@@ -55,13 +55,16 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   result.integrated = true;
   if (!loops) return result;
 
-  // A new node, chained to the robot's last one by the motion tracking measured.
-  const Pose2& T_map_sensor = result.localize.T_map_sensor;
+  // A new node, chained to the robot's last one by the motion tracking measured. Tracking runs
+  // in the grid's frame (localize's "map" is the grid), the graph in the map's.
+  const Pose2& T_grid_sensor = result.localize.T_map_sensor;
+  const Pose2 T_map_sensor = T_map_grid_ * T_grid_sensor;
   const int node = graph_.addNode(T_map_sensor);
-  mapped_poses_.push_back(T_map_sensor);
+  mapped_poses_.push_back(T_grid_sensor);
+  in_grid_.push_back(1);
   const LoopClosureConfig& lc = config_.loop_closure;
   if (self.last_node >= 0) {
-    const Pose2 step = Between(self.T_map_last_node, T_map_sensor);
+    const Pose2 step = Between(self.T_grid_last_node, T_grid_sensor);
     self.travel_m += std::hypot(step.x, step.y);
     graph_.addEdge({self.last_node, node, step,
                     DiagonalInformation(lc.odometry_sigma_translation_m, lc.odometry_sigma_rotation_rad), 0.0});
@@ -76,7 +79,7 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
                       MakeScanCloud(smoothed, loc.match_max_range_m), MatchPoints(smoothed, loc)});
   }
   self.last_node = node;
-  self.T_map_last_node = T_map_sensor;
+  self.T_grid_last_node = T_grid_sensor;
   result.anchor_node = node;
   result.T_node_sensor = Pose2::Identity();
   ++stats_.nodes;
@@ -165,36 +168,75 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
 
 void SequentialSlam::applyCorrections() {
   const LoopClosureConfig& lc = config_.loop_closure;
-  // Tracking continues in the corrected frame.
-  for (Robot& r : robots_) {
-    if (r.last_node < 0) continue;
-    const Pose2 T_node_sensor = Between(r.T_map_last_node, r.localizer.pose());
-    r.T_map_last_node = graph_.pose(r.last_node);
-    r.localizer.setPose(r.T_map_last_node * T_node_sensor);
-    r.localizer.markIntegrated(r.T_map_last_node);
-  }
-  // Only the map around the robots matters to tracking: the corrections of the nodes near them.
-  double max_m = 0.0, max_rad = 0.0;
+  // Only the map around the robots matters to tracking: the nodes near them, where they were
+  // integrated (grid frame) and where the graph now puts them.
+  std::vector<Eigen::Vector2d> grid_points, map_points;
+  std::vector<int> near_nodes;
   for (int k = 0; k < graph_.nodeCount(); ++k) {
     if (lc.rebuild_radius_m > 0.0) {
       bool near = false;
       for (const Robot& r : robots_) {
-        near |= r.last_node >= 0 && (graph_.pose(k).translation() - r.T_map_last_node.translation()).norm() <= lc.rebuild_radius_m;
+        near |= r.last_node >= 0 && (graph_.pose(k).translation() - graph_.pose(r.last_node).translation()).norm() <= lc.rebuild_radius_m;
       }
       if (!near) continue;
     }
-    const Pose2 d = Between(mapped_poses_[static_cast<size_t>(k)], graph_.pose(k));
+    if (in_grid_[static_cast<size_t>(k)]) near_nodes.push_back(k);
+  }
+  // The rigid motion that best carries those nodes from the grid to the graph (2D Procrustes on
+  // positions; the rotation also turns headings).
+  Pose2 T_map_grid = T_map_grid_;
+  if (!near_nodes.empty()) {
+    Eigen::Vector2d grid_mean = Eigen::Vector2d::Zero(), map_mean = Eigen::Vector2d::Zero();
+    for (int k : near_nodes) {
+      grid_mean += mapped_poses_[static_cast<size_t>(k)].translation();
+      map_mean += graph_.pose(k).translation();
+    }
+    grid_mean /= static_cast<double>(near_nodes.size());
+    map_mean /= static_cast<double>(near_nodes.size());
+    double c = 0.0, s = 0.0, heading_sin = 0.0, heading_cos = 0.0;
+    for (int k : near_nodes) {
+      const Eigen::Vector2d a = mapped_poses_[static_cast<size_t>(k)].translation() - grid_mean;
+      const Eigen::Vector2d b = graph_.pose(k).translation() - map_mean;
+      c += a.dot(b);
+      s += a.x() * b.y() - a.y() * b.x();
+      const double dtheta = WrapAngle(graph_.pose(k).theta - mapped_poses_[static_cast<size_t>(k)].theta);
+      heading_sin += std::sin(dtheta);
+      heading_cos += std::cos(dtheta);
+    }
+    // Few or collinear nodes fix the rotation poorly: the headings' mean rotation then.
+    const double theta = (c * c + s * s > 1e-6) ? std::atan2(s, c) : std::atan2(heading_sin, heading_cos);
+    const Eigen::Matrix2d R = Eigen::Rotation2Dd(theta).toRotationMatrix();
+    const Eigen::Vector2d t = map_mean - R * grid_mean;
+    T_map_grid = Pose2{t.x(), t.y(), theta};
+  }
+  double max_m = 0.0, max_rad = 0.0;
+  for (int k : near_nodes) {
+    const Pose2 d = Between(T_map_grid * mapped_poses_[static_cast<size_t>(k)], graph_.pose(k));
     max_m = std::max(max_m, std::hypot(d.x, d.y));
     max_rad = std::max(max_rad, std::abs(d.theta));
   }
+  bool rebuild = false;
   if (max_m > lc.rebuild_min_correction_m || max_rad > lc.rebuild_min_correction_rad) {
-    for (Robot& r : robots_) {
-      if (r.last_node >= 0 && r.travel_m - r.last_rebuild_travel_m >= lc.rebuild_every_m) {
-        rebuildMap(false);
-        for (Robot& q : robots_) q.last_rebuild_travel_m = q.travel_m;
-        break;
-      }
-    }
+    for (const Robot& r : robots_) rebuild |= r.last_node >= 0 && r.travel_m - r.last_rebuild_travel_m >= lc.rebuild_every_m;
+  }
+  // Tracking continues where the graph put each robot's last node, in the grid's frame.
+  std::vector<Pose2> T_node_sensor(robots_.size());
+  for (size_t i = 0; i < robots_.size(); ++i) {
+    if (robots_[i].last_node >= 0) T_node_sensor[i] = Between(robots_[i].T_grid_last_node, robots_[i].localizer.pose());
+  }
+  if (rebuild) {
+    rebuildMap(false);  // in the graph's frame
+    for (Robot& q : robots_) q.last_rebuild_travel_m = q.travel_m;
+  } else {
+    T_map_grid_ = T_map_grid;
+  }
+  const Pose2 T_grid_map = T_map_grid_.inverse();
+  for (size_t i = 0; i < robots_.size(); ++i) {
+    Robot& r = robots_[i];
+    if (r.last_node < 0) continue;
+    r.T_grid_last_node = T_grid_map * graph_.pose(r.last_node);
+    r.localizer.setPose(r.T_grid_last_node * T_node_sensor[i]);
+    r.localizer.markIntegrated(r.T_grid_last_node);
   }
 }
 
@@ -206,17 +248,21 @@ void SequentialSlam::rebuildMap(bool full) {
     integration.no_return_clear_m = std::min(integration.no_return_clear_m, integration.max_range_m);
   }
   grid_ = TsdGrid(config_.grid);
+  T_map_grid_ = Pose2::Identity();
+  std::fill(in_grid_.begin(), in_grid_.end(), 0);
   for (int k = 0; k < graph_.nodeCount(); ++k) {
-    const Node& n = nodes_[static_cast<size_t>(k)];
+    const Pose2 T_map_node = graph_.pose(k);
     if (!full && lc.rebuild_local_m > 0.0) {
       bool near = false;
       for (const Robot& r : robots_) {
-        near |= r.last_node >= 0 && (graph_.pose(k).translation() - r.T_map_last_node.translation()).norm() <= lc.rebuild_local_m;
+        near |= r.last_node >= 0 && (T_map_node.translation() - graph_.pose(r.last_node).translation()).norm() <= lc.rebuild_local_m;
       }
       if (!near) continue;
     }
-    Integrate(grid_, n.scan, graph_.pose(k), integration, n.excluded.empty() ? nullptr : &n.excluded);
-    mapped_poses_[static_cast<size_t>(k)] = graph_.pose(k);
+    const Node& n = nodes_[static_cast<size_t>(k)];
+    Integrate(grid_, n.scan, T_map_node, integration, n.excluded.empty() ? nullptr : &n.excluded);
+    mapped_poses_[static_cast<size_t>(k)] = T_map_node;
+    in_grid_[static_cast<size_t>(k)] = 1;
   }
   ++stats_.map_rebuilds;
 }

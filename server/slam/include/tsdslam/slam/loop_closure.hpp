@@ -10,15 +10,21 @@
 // the shared map is rebuilt from the corrected poses.
 //
 // Off by default (tsdslam-offline --loop-closure turns it on): it pays in accuracy but not yet
-// in speed, as a rebuild integrates scans again. During the run a rebuild is local (the scans
-// taken within rebuild_local_m of a robot, returns up to rebuild_max_range_m): tracking needs a
-// consistent map around the robot, and a local one tracks better than the whole map (intel
-// 0.0489 m with whole rebuilds, 0.0460 m with local ones); the whole map is rebuilt at the end.
-// Measured here (README has the commands): intel 0.0460 m / 0.57 deg (0.0745 m without loop
-// closure), 228 closures; aces 0.58 m (0.89 m without; chaotic, 0.59-0.80 m as settings move:
-// its drift outgrows the search window before most revisits); csail-raw ~59 scans/s instead of
-// ~270, most of it in rebuilds. Without any rebuild during the run intel falls to 0.17 m:
-// tracking jumps onto its old map while the graph pulls elsewhere.
+// in speed, as a rebuild integrates scans again. A correction that moves the map around the
+// robots rigidly (the best 2D rigid fit of the nearby nodes, from where they were integrated to
+// where the graph now puts them, leaves them within rebuild_min_correction_*) moves the grid's
+// frame instead: tracking goes on in the grid, the graph's poses are the grid's carried by that
+// transform (intel: 15 rebuilds instead of 71, same accuracy). Otherwise the map is rebuilt,
+// locally during the run (the scans taken within rebuild_local_m of a robot, returns up to
+// rebuild_max_range_m): tracking needs a consistent map around the robot, and a local one
+// tracks better than the whole map (intel 0.0489 m with whole rebuilds, 0.0460 m with local
+// ones); the whole map is rebuilt at the end when a map is wanted (finish()).
+// Measured here (README has the commands): intel 0.0471 m / 0.56 deg (0.0745 m without loop
+// closure; 0.047-0.064 m over shifted frames), 231 closures, 150 scans/s; aces 0.59 m (0.89 m
+// without; chaotic, 0.59-1.5 m over shifted frames: its drift outgrows the search window before
+// most revisits); csail-raw ~94 scans/s instead of ~270, most of it in rebuilds. Without any
+// rebuild during the run intel falls to 0.17 m: tracking jumps onto its old map while the graph
+// pulls elsewhere.
 
 #include <string>
 #include <utility>

@@ -62,7 +62,7 @@ class SequentialSlam {
     Localizer localizer;
     bool started = false;
     int last_node = -1;
-    Pose2 T_map_last_node;          // the last node's pose in the frame tracking runs in
+    Pose2 T_grid_last_node;         // the last node's pose in the grid's frame (tracking's)
     double travel_m = 0.0;          // driven so far (over nodes)
     double last_attempt_travel_m = -1e9;
     double last_closure_travel_m = 0.0;
@@ -88,7 +88,11 @@ class SequentialSlam {
   std::vector<uint8_t> excluded_;
   std::vector<Node> nodes_;
   PoseGraph graph_;
-  std::vector<Pose2> mapped_poses_;  // node poses the map was last built from
+  std::vector<Pose2> mapped_poses_;  // node poses in the grid's frame, where they were integrated
+  std::vector<uint8_t> in_grid_;     // the node is in the grid (a local rebuild leaves some out)
+  // The grid's frame in the graph's: a correction that moves the map around the robots rigidly
+  // moves this instead of rebuilding the map.
+  Pose2 T_map_grid_ = Pose2::Identity();
   SequentialSlamStats stats_;
 };
 
