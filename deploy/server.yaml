@@ -60,6 +60,10 @@ integration:
   smoothing_half_window_beams: 3
   # a fit with a larger RMS residual is a corner or clutter and keeps its ranges
   smoothing_max_residual_m: 0.02
+  # observations farther than this weigh (this / distance)^2 (0: all alike)
+  full_weight_range_m: 8
+  # the thin-wall guard holds only against evidence of at least this fraction of the new observation's weight (0: always)
+  guard_min_weight_ratio: 4
 
 localizer:
   # range denoising before matching: beams on each side in a return's line fit (0: off)
@@ -205,15 +209,17 @@ loop_closure:
   # search half-angle right after a closure
   window_rotation_rad: 0.15
   # the half-width grows by this per metre driven since the last closure
-  drift_translation_per_m: 0.02
+  drift_translation_per_m: 0.04
   # the half-angle grows by this per metre driven since the last closure
   drift_rotation_rad_per_m: 0.004
   # cap of the search half-width
-  max_window_translation_m: 1.5
+  max_window_translation_m: 3
   # cap of the search half-angle
   max_window_rotation_rad: 0.35
+  # a window wider than this many coarse steps is first searched at steps of this fraction of it (0: one level)
+  wide_steps: 12
   # a match is accepted with at least this fraction of the scan matched ...
-  min_inlier_ratio: 0.6
+  min_inlier_ratio: 0.35
   # ... a point-to-line RMS of at most this ...
   max_rms_m: 0.035
   # ... and a correlative score (0..1) of at least this

@@ -57,16 +57,17 @@ int main(int argc, char** argv) {
       "robot NAME (its log's file name without extension) goes to OUT-STEM.NAME.tum."};
   std::vector<std::string> logs;
   std::string trajectory_path, map_prefix, config_path, diagnostics_path;
-  bool no_odom = false, dump_config = false, quiet = false, loop_closure = false;
+  bool no_odom = false, dump_config = false, quiet = false, loop_closure = false, no_loop_closure = false;
   app.add_option("--log", logs, "CARMEN log (repeat for several robots)");
   app.add_option("--trajectory", trajectory_path, "output TUM trajectory: one pose per scan at its ipc_timestamp");
   app.add_option("--map", map_prefix, "write PREFIX.pgm + PREFIX.yaml (map_server) and PREFIX.png (trajectories drawn)");
   app.add_option("--config", config_path, "YAML settings (see deploy/tsdslam.yaml); missing keys keep defaults");
   app.add_option("--diagnostics", diagnostics_path, "write one CSV row per scan: registration figures, search and correction sizes");
   app.add_flag("--no-odom", no_odom, "ignore the odometry in the logs (correlative search instead)");
-  app.add_flag("--loop-closure", loop_closure,
-               "close loops: pose graph over every integrated scan, matches against submaps of older nearby "
-               "scans, the map rebuilt after corrections (intel 0.047 m instead of 0.075 m, ~2.5x slower)");
+  app.add_flag("--loop-closure", loop_closure, "close loops (the default; kept for older scripts)");
+  app.add_flag("--no-loop-closure", no_loop_closure,
+               "tracking alone: no pose graph, no matches against submaps of older nearby scans, no map "
+               "rebuilds (about 3x faster; intel 0.061 m instead of 0.045 m, aces 1.6 m instead of 0.074 m)");
   app.add_flag("--dump-config", dump_config, "print the effective settings as YAML and exit");
   app.add_flag("--quiet", quiet, "no progress lines");
   CLI11_PARSE(app, argc, argv);
@@ -80,6 +81,7 @@ int main(int argc, char** argv) {
   }
   if (no_odom) config.localizer.use_odometry = false;
   if (loop_closure) config.loop_closure.enabled = true;
+  if (no_loop_closure) config.loop_closure.enabled = false;
   if (dump_config) {
     std::fputs(common::ConfigToYaml(config).c_str(), stdout);
     return 0;

@@ -18,17 +18,15 @@ struct LogRun {
   slam::SequentialSlamStats stats;
 };
 
-/// Runs the default settings over a log whose whole frame (the odometry and so the start pose)
-/// is moved by T_shift, which leaves every relation unchanged.
-LogRun RunLog(const std::string& name, bool use_odometry, const slam::Pose2& T_shift = {},
-              bool loop_closure = false) {
+/// Runs the default settings (loop closure on) over a log whose whole frame (the odometry and
+/// so the start pose) is moved by T_shift, which leaves every relation unchanged.
+LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loop_closure = true) {
   const std::string dir = TSDSLAM_DATASETS_DIR;
   common::CarmenLog log = common::ReadCarmenLog(dir + "/" + name + ".clf");
   for (auto& scan : log.scans) {
     if (scan.T_odom_sensor) scan.T_odom_sensor = T_shift * *scan.T_odom_sensor;
   }
   slam::SlamConfig config;
-  config.localizer.use_odometry = use_odometry;
   config.loop_closure.enabled = loop_closure;
   slam::SequentialSlam slam_system(config);
   const int robot = slam_system.addRobot(log.scans.front().T_odom_sensor.value_or(slam::Pose2{}));
@@ -48,21 +46,13 @@ LogRun RunLog(const std::string& name, bool use_odometry, const slam::Pose2& T_s
   return run;
 }
 
-// Measured: 0.0745 m, 0.63 deg, no failed registration.
-TEST(Accuracy, IntelWithOdometry) {
-  const LogRun run = RunLog("intel", true);
-  RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
-  EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
-  EXPECT_LT(run.errors.translation_mean_m, 0.085);
-  EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
-  EXPECT_LE(run.failed, 2);
-}
+// The frames of the shifted-frame tests (deploy/shifted-frames.sh uses the same and one more).
+const slam::Pose2 kShifts[] = {{0.003, -0.002, 0.002}, {-0.004, 0.005, -0.004}};
 
-// With loop closure (tsdslam-offline --loop-closure). Measured: 0.0471 m, 0.56 deg, 231 loops
-// closed, 15 map rebuilds during the run (71 before corrections that move the map around the
-// robot rigidly moved the grid's frame instead).
-TEST(Accuracy, IntelWithLoopClosure) {
-  const LogRun run = RunLog("intel", true, {}, true);
+// Measured: 0.0453 m, 0.57 deg; 281 loops closed, 15 map rebuilds during the run (71 before
+// corrections that move the map around the robot rigidly moved the grid's frame instead).
+TEST(Accuracy, Intel) {
+  const LogRun run = RunLog("intel");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
   RecordProperty("map_rebuilds", std::to_string(run.stats.map_rebuilds));
   EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
@@ -72,29 +62,52 @@ TEST(Accuracy, IntelWithLoopClosure) {
   EXPECT_LE(run.stats.map_rebuilds, 30);
 }
 
-// ACES: long corridors seen end-on, ranges quantized to 5 cm. Measured: 0.89 m, 1.7 deg (over
-// five shifted frames 0.50-1.67 m: still chaotic, so only the unshifted frame is guarded).
-TEST(Accuracy, AcesWithOdometry) {
-  const LogRun run = RunLog("aces", true);
+// ACES: long corridors seen end-on, a 150 m first loop. Measured: 0.0738 m, 0.60 deg (1.60 m
+// without loop closure: most of its relations are revisits).
+TEST(Accuracy, Aces) {
+  const LogRun run = RunLog("aces");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
   EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
-  EXPECT_LT(run.errors.translation_mean_m, 1.0);
-  EXPECT_LT(run.errors.rotation_mean_deg, 2.0);
+  EXPECT_LT(run.errors.translation_mean_m, 0.09);
+  EXPECT_LT(run.errors.rotation_mean_deg, 1.0);
+  EXPECT_GE(run.stats.loops_closed, 10);
+}
+
+// Tracking alone (tsdslam-offline --no-loop-closure, the server's settings). Measured: 0.0605 m,
+// 0.60 deg, no failed registration.
+TEST(Accuracy, IntelTrackingOnly) {
+  const LogRun run = RunLog("intel", {}, false);
+  RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
+  EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
+  EXPECT_LT(run.errors.translation_mean_m, 0.075);
+  EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
+  EXPECT_LE(run.failed, 2);
 }
 
 // The same log with its frame moved by a few millimetres and a fraction of a degree must score
 // about the same: the result must not hinge on where the map's cells happen to fall.
-// Measured: 0.0586 m and 0.0725 m (base 0.0745 m); three more frames of the same kind gave
-// 0.0789 m each.
+// Measured: 0.0466 m and 0.0478 m (base 0.0453 m).
 TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
-  const LogRun base = RunLog("intel", true);
-  for (const slam::Pose2& shift : {slam::Pose2{0.003, -0.002, 0.002}, slam::Pose2{-0.004, 0.005, -0.004}}) {
-    const LogRun run = RunLog("intel", true, shift);
+  const LogRun base = RunLog("intel");
+  for (const slam::Pose2& shift : kShifts) {
+    const LogRun run = RunLog("intel", shift);
     RecordProperty("shifted_translation_mean_m", std::to_string(run.errors.translation_mean_m));
     EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
-    EXPECT_LT(run.errors.translation_mean_m, 0.085);
-    EXPECT_NEAR(run.errors.translation_mean_m, base.errors.translation_mean_m, 0.025);
+    EXPECT_LT(run.errors.translation_mean_m, 0.05);
+    EXPECT_NEAR(run.errors.translation_mean_m, base.errors.translation_mean_m, 0.01);
     EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
+  }
+}
+
+// Measured: 0.0665 m and 0.0692 m (base 0.0738 m).
+TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
+  const LogRun base = RunLog("aces");
+  for (const slam::Pose2& shift : kShifts) {
+    const LogRun run = RunLog("aces", shift);
+    RecordProperty("shifted_translation_mean_m", std::to_string(run.errors.translation_mean_m));
+    EXPECT_LT(run.errors.translation_mean_m, 0.09);
+    EXPECT_NEAR(run.errors.translation_mean_m, base.errors.translation_mean_m, 0.02);
+    EXPECT_LT(run.errors.rotation_mean_deg, 1.0);
   }
 }
 

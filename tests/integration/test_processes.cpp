@@ -130,7 +130,8 @@ TEST(Processes, IntelReplayedThroughTheServerMatchesOffline) {
   const std::string dir = OutDir("intel");
   const std::string log = kRepo + "/../shared/datasets/intel.clf";
   const std::string rel = kRepo + "/../shared/datasets/intel.rel";
-  ASSERT_EQ(RunShell(kBin + "/tsdslam-offline --quiet --log " + log + " --trajectory " + dir +
+  // The server tracks without loop closure (it does not run it yet): offline the same.
+  ASSERT_EQ(RunShell(kBin + "/tsdslam-offline --quiet --no-loop-closure --log " + log + " --trajectory " + dir +
                 "/offline.tum > /dev/null"), 0);
   const std::string server = kBin + "/tsdslam-server --output-dir " + dir + "/server --duration 300";
   const std::string robot = kBin + "/tsdslam-robot --id intel --replay " + log +

@@ -221,7 +221,8 @@ TEST(Localizer, GuardSuspendsATiltedLidarAndResumesAfterIt) {
   RunRouteWithTilt(kFrom, kTo, unguarded_grid, unguarded);
   const int unguarded_phantom_cells = PhantomCells(unguarded_grid, clean_grid);
   RecordProperty("unguarded_phantom_cells", unguarded_phantom_cells);
-  EXPECT_GE(unguarded_phantom_cells, 100);
+  // Without the guard the floor enters the map (74 cells; 551 before far observations weighed less).
+  EXPECT_GE(unguarded_phantom_cells, 50);
   RecordProperty("phantom_cells", phantom_cells);
   EXPECT_LE(phantom_cells, 20);
   const Pose2 truth_end = OfficeRoute().back();

@@ -54,6 +54,8 @@ class PassIntegrator {
         max_weight_(grid.config().max_weight),
         max_range_(static_cast<float>(config.max_range_m)),
         no_return_clear_(static_cast<float>(config.no_return_clear_m)),
+        full_weight_range_(static_cast<float>(config.full_weight_range_m)),
+        guard_ratio_(static_cast<float>(config.guard_min_weight_ratio)),
         pass_(grid.beginPass()) {
     // For each pair of neighbouring beams: the incidence of the surface segment between their
     // end points when both see the same surface, else -1 (a depth edge).
@@ -248,13 +250,18 @@ class PassIntegrator {
     float& tsd = p->tsd_m[local];
     float& w = p->weight[local];
     // Grazing observations are less certain: they weigh as their incidence.
-    const float w_obs = incidence;
+    float w_obs = incidence;
+    if (full_weight_range_ > 0.0f && dist > full_weight_range_) {
+      const float q = full_weight_range_ / dist;
+      w_obs *= q * q;
+    }
+    const bool guarded = w >= guard_ratio_ * w_obs;
     if (std::isnan(tsd)) {
       tsd = sdf;
       w = w_obs;
-    } else if (sdf < -thin_wall_ && tsd > 0.0f) {
+    } else if (sdf < -thin_wall_ && tsd > 0.0f && guarded) {
       return;  // thin-wall guard: inference behind a surface never erases observed free space
-    } else if (sdf >= 0.0f && tsd < -thin_wall_) {
+    } else if (sdf >= 0.0f && tsd < -thin_wall_ && guarded) {
       tsd = sdf;  // thin-wall guard: an observation in front replaces an inferred value
       w = w_obs;
     } else {
@@ -278,6 +285,8 @@ class PassIntegrator {
   float max_weight_;
   float max_range_;
   float no_return_clear_;
+  float full_weight_range_;
+  float guard_ratio_;
   uint32_t pass_;
   std::vector<Beam> beams_;
   std::vector<float> pair_cos_;

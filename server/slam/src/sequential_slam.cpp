@@ -140,7 +140,7 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
   const LocalizerConfig& loc = config_.localizer;
   const std::vector<Eigen::Vector2d>& points = me.points;
   if (points.size() < 20) return false;
-  const VirtualScan model = RenderClouds(clouds, T_map_guess, 720, loc.raycast.max_range_m);
+  VirtualScan model = RenderClouds(clouds, T_map_guess, 720, loc.raycast.max_range_m);
   if (model.hitCount() < 20) return false;
 
   CorrelativeConfig cc = loc.correlative;
@@ -148,7 +148,25 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
   cc.window_rotation_rad = window_rad;
   cc.prior_sigma_translation_m = lc.prior_window_fraction * window_m;
   cc.prior_sigma_rotation_rad = lc.prior_window_fraction * window_rad;
-  const CorrelativeResult searched = MatchCorrelative(points, model, T_map_guess, cc);
+  Pose2 T_map_start = T_map_guess;
+  if (lc.wide_steps > 0 && window_m > lc.wide_steps * cc.coarse_step_m) {
+    // A window wider than wide_steps coarse steps: first searched with steps of a
+    // wide_steps-th of it, then at the usual steps around the best pose found, the submap
+    // rendered again from there.
+    CorrelativeConfig wide = cc;
+    wide.coarse_step_m = window_m / lc.wide_steps;
+    wide.fine_step_m = std::max(cc.fine_step_m, 0.25 * wide.coarse_step_m);
+    wide.coarse_step_rad = std::max(cc.coarse_step_rad, window_rad / lc.wide_steps);
+    wide.fine_step_rad = std::max(cc.fine_step_rad, 0.25 * wide.coarse_step_rad);
+    T_map_start = MatchCorrelative(points, model, T_map_guess, wide).T_map_sensor;
+    model = RenderClouds(clouds, T_map_start, 720, loc.raycast.max_range_m);
+    if (model.hitCount() < 20) return false;
+    cc.window_translation_m = wide.coarse_step_m;
+    cc.window_rotation_rad = wide.coarse_step_rad;
+    cc.prior_sigma_translation_m = lc.prior_window_fraction * cc.window_translation_m;
+    cc.prior_sigma_rotation_rad = lc.prior_window_fraction * cc.window_rotation_rad;
+  }
+  const CorrelativeResult searched = MatchCorrelative(points, model, T_map_start, cc);
   if (searched.score < lc.min_score) return false;
   RegistrationConfig rc = loc.registration;
   rc.prior_sigma_translation_m = 1.0;

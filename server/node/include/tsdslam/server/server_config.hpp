@@ -63,10 +63,16 @@ struct ServerConfig {
   /// Where snapshots go; empty: output_dir.
   std::string snapshot_dir;
   std::vector<RobotConfig> robots;
-  slam::SlamConfig slam;
+  /// The SLAM core's settings, loop closure off (the server does not run it yet).
+  slam::SlamConfig slam = WithoutLoopClosure(slam::SlamConfig{});
 
   /// Empty when valid, else "key: reason".
   std::string validate() const;
+
+  static slam::SlamConfig WithoutLoopClosure(slam::SlamConfig config) {
+    config.loop_closure.enabled = false;
+    return config;
+  }
 };
 
 /// Applies a YAML document over config. Throws std::runtime_error naming the key on error.

@@ -24,6 +24,14 @@ struct IntegrationConfig {
   /// the line fit (0 disables), and the largest RMS residual of a fit taken as a flat surface.
   int smoothing_half_window_beams = 3;
   double smoothing_max_residual_m = 0.02;
+  /// An observation of a cell farther than this from the sensor weighs (full_weight_range_m /
+  /// distance)^2 (0: every distance weighs alike): a beam's footprint widens with range, and a
+  /// far ray grazing past a wall clears cells of the wall that a near view then cannot restore.
+  double full_weight_range_m = 8.0;
+  /// The thin-wall guard (a surface's inferred inside never erases observed free space, an
+  /// observation in front replaces an inferred inside) applies only against evidence that
+  /// weighs at least this fraction of the new observation (0: always, as before).
+  double guard_min_weight_ratio = 4.0;
 
   std::string validate() const;
 };

@@ -42,7 +42,7 @@
 namespace tsdslam::slam {
 
 struct LoopClosureConfig {
-  bool enabled = false;
+  bool enabled = true;
   /// Candidates: older nodes whose estimated position lies within this of the new node, plus
   /// the search window (drift since the last closure widens both).
   double search_radius_m = 2.0;
@@ -57,12 +57,15 @@ struct LoopClosureConfig {
   /// closure, capped.
   double window_translation_m = 0.4;
   double window_rotation_rad = 0.15;
-  double drift_translation_per_m = 0.02;
+  double drift_translation_per_m = 0.04;
   double drift_rotation_rad_per_m = 0.004;
-  double max_window_translation_m = 1.5;
+  double max_window_translation_m = 3.0;
   double max_window_rotation_rad = 0.35;
+  /// A window wider than this many coarse steps of the correlative search is searched first at
+  /// steps of this fraction of it, then at the usual steps around the best pose (0: one level).
+  int wide_steps = 12;
   /// Acceptance of a match.
-  double min_inlier_ratio = 0.6;
+  double min_inlier_ratio = 0.35;
   double max_rms_m = 0.035;
   double min_score = 0.15;  // correlative score in [0, 1] (a submap of a few scans scores low)
   /// ... and the match's translational sigma along its weakest direction (from the ICP
