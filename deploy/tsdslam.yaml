@@ -211,6 +211,8 @@ loop_closure:
   rebuild_local_m: 12
   # ... at most once per this much driving of a robot (a rebuild integrates every scan again)
   rebuild_every_m: 0
+  # ... and only the cells within this in front of each return (0: whole rays)
+  rebuild_free_band_m: 0.2
 
 occupancy:
   # cells with less weight stay unknown in the exported grid

@@ -151,6 +151,7 @@ std::vector<Field> Fields(slam::SlamConfig* c) {
       Bind("loop_closure", "rebuild_max_range_m", &lc.rebuild_max_range_m, "a rebuild during the run integrates returns up to this range only (0: integration.max_range_m)"),
       Bind("loop_closure", "rebuild_local_m", &lc.rebuild_local_m, "... and only scans taken within this of a robot (0: all); the map is rebuilt whole at the end"),
       Bind("loop_closure", "rebuild_every_m", &lc.rebuild_every_m, "... at most once per this much driving of a robot (a rebuild integrates every scan again)"),
+      Bind("loop_closure", "rebuild_free_band_m", &lc.rebuild_free_band_m, "... and only the cells within this in front of each return (0: whole rays)"),
       Bind("occupancy", "min_weight", &c->occupancy.min_weight, "cells with less weight stay unknown in the exported grid"),
       Bind("footprint", "margin_m", &c->footprint.margin_m, "beams ending this close in front of another robot count as hitting it"),
       Bind("footprint", "robot_half_size_m", &c->robot_half_size_m, "half-size of each robot's square footprint"),

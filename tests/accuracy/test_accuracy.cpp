@@ -49,7 +49,7 @@ LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loo
 // The frames of the shifted-frame tests (deploy/shifted-frames.sh uses the same and one more).
 const slam::Pose2 kShifts[] = {{0.003, -0.002, 0.002}, {-0.004, 0.005, -0.004}};
 
-// Measured: 0.0453 m, 0.57 deg; 281 loops closed, 15 map rebuilds during the run (71 before
+// Measured: 0.0462 m, 0.57 deg; 279 loops closed, 17 map rebuilds during the run (71 before
 // corrections that move the map around the robot rigidly moved the grid's frame instead).
 TEST(Accuracy, Intel) {
   const LogRun run = RunLog("intel");
@@ -62,8 +62,8 @@ TEST(Accuracy, Intel) {
   EXPECT_LE(run.stats.map_rebuilds, 30);
 }
 
-// ACES: long corridors seen end-on, a 150 m first loop. Measured: 0.0738 m, 0.60 deg (1.60 m
-// without loop closure: most of its relations are revisits).
+// ACES: long corridors seen end-on, a 150 m first loop. Measured: 0.0720 m, 0.72 deg, 35 loops
+// closed (1.60 m without loop closure: most of its relations are revisits).
 TEST(Accuracy, Aces) {
   const LogRun run = RunLog("aces");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
@@ -86,7 +86,7 @@ TEST(Accuracy, IntelTrackingOnly) {
 
 // The same log with its frame moved by a few millimetres and a fraction of a degree must score
 // about the same: the result must not hinge on where the map's cells happen to fall.
-// Measured: 0.0466 m and 0.0478 m (base 0.0453 m).
+// Measured: 0.0488 m and 0.0459 m (base 0.0462 m).
 TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
   const LogRun base = RunLog("intel");
   for (const slam::Pose2& shift : kShifts) {
@@ -99,7 +99,7 @@ TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
   }
 }
 
-// Measured: 0.0665 m and 0.0692 m (base 0.0738 m).
+// Measured: 0.0690 m and 0.0651 m (base 0.0720 m).
 TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
   const LogRun base = RunLog("aces");
   for (const slam::Pose2& shift : kShifts) {

@@ -87,6 +87,31 @@ TEST(Integrate, CellsBeyondTheTruncationBehindTheWallStayUnknown) {
   EXPECT_GT(unknown_checked, 10000);
 }
 
+// Band mode (the loop closure's rebuilds): the same zero crossing, no free space nearer than the
+// band, far fewer cells.
+TEST(Integrate, BandModeKeepsTheSurfaceAndSkipsTheFreeSpace) {
+  const Pose2 pose{0.05, -0.1, 0.25};
+  const LaserScan scan = test::ExactScan(WallWorld(), pose, sim::Hokuyo1081());
+  TsdGrid whole, banded;
+  const IntegrationResult w = Integrate(whole, scan, pose, {});
+  IntegrationConfig band;
+  band.free_band_m = 0.2;
+  const IntegrationResult b = Integrate(banded, scan, pose, band);
+  RecordProperty("cells_whole", w.cells_updated);
+  RecordProperty("cells_band", b.cells_updated);
+  EXPECT_LT(b.cells_updated, w.cells_updated / 3);
+  for (int k = -10; k <= 10; ++k) {
+    const int iy = banded.cellOf({0.0, 0.1 * k}).y;
+    const double x = RowZeroCrossing(banded, iy, 1.5, 3.0);
+    ASSERT_FALSE(std::isnan(x)) << "row y = " << 0.1 * k;
+    EXPECT_NEAR(x, RowZeroCrossing(whole, iy, 1.5, 3.0), 1e-4);
+    // Half a metre in front of the wall: free in the whole integration, untouched in the band.
+    const CellIndex c = banded.cellOf({kWallX - 0.5, 0.1 * k});
+    EXPECT_TRUE(std::isnan(banded.tsd(c.x, c.y)));
+    EXPECT_GT(whole.tsd(c.x, c.y), 0.0f);
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // 360-degree scans: every direction around the sensor is integrated, whatever the start angle.
 

@@ -317,6 +317,11 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
   PassIntegrator pass(grid, scan, T_map_sensor, config, beam_excluded);
   const double cell = grid.cellSize();
   const double reach_behind = grid.config().truncation_m + cell;
+  // Band mode: only the cells within free_band_m in front of a return (and behind it), no
+  // proven free space elsewhere.
+  const double band = config.free_band_m;
+  auto band_start = [&](double len) { return band > 0.0 ? std::max(0.0, len - reach_behind - band) : 0.0; };
+
 
   // Length walked along beam i: through the surface band for a return, the proven free space
   // otherwise, nothing for an invalid or excluded beam.
@@ -324,7 +329,7 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
     const auto b = pass.beam(i);
     switch (b.kind) {
       case PassIntegrator::Beam::kSurface: return b.range + reach_behind;
-      case PassIntegrator::Beam::kFree: return b.range;
+      case PassIntegrator::Beam::kFree: return band > 0.0 ? 0.0 : b.range;
       default: return 0.0;
     }
   };
@@ -334,7 +339,7 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
     if (len_i <= 0.0) continue;
     ++result.beams_used;
     const double angle_i = T_map_sensor.theta + g.angleOf(i);
-    pass.walkRay(angle_i, len_i);
+    pass.walkRay(angle_i, len_i, band_start(len_i));
     // Sub-rays towards the next beam so that no cell between two beams is skipped where the
     // beams are farther apart than a cell (the projective update then assigns each such cell
     // to its nearest beam).
@@ -357,7 +362,7 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
       // Where the rays of level - 1 are kSubRaySpacing cells apart, less a margin of two cells.
       const double start = std::max(0.0, kSubRaySpacing * cell * (1 << (level - 1)) /
                                              std::abs(g.angle_increment_rad) - 2.0 * cell);
-      pass.walkRay(angle_i + g.angle_increment_rad * j / sub, len, start);
+      pass.walkRay(angle_i + g.angle_increment_rad * j / sub, len, std::max(start, band_start(len)));
     }
   }
   result.cells_updated = pass.cellsUpdated();

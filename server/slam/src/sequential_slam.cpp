@@ -75,7 +75,13 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     // Smoothed once: the node's cloud (for submaps) and its points (for closing loops).
     const LocalizerConfig& loc = config_.localizer;
     const LaserScan smoothed = SmoothedForMatching(scan, loc);
-    nodes_.push_back({robot, self.travel_m, scan, excluded ? *excluded : std::vector<uint8_t>{},
+    // The scan as integration sees it (ranges smoothed once, not at every rebuild).
+    LaserScan integrated = scan;
+    const IntegrationConfig& ci = config_.integration;
+    if (ci.smoothing_half_window_beams > 0) {
+      integrated.ranges_m = SmoothRanges(scan, ci.smoothing_half_window_beams, ci.smoothing_max_residual_m);
+    }
+    nodes_.push_back({robot, self.travel_m, std::move(integrated), excluded ? *excluded : std::vector<uint8_t>{},
                       MakeScanCloud(smoothed, loc.match_max_range_m), MatchPoints(smoothed, loc)});
   }
   self.last_node = node;
@@ -261,6 +267,8 @@ void SequentialSlam::applyCorrections() {
 void SequentialSlam::rebuildMap(bool full) {
   const LoopClosureConfig& lc = config_.loop_closure;
   IntegrationConfig integration = config_.integration;
+  integration.smoothing_half_window_beams = 0;  // the nodes keep their scans smoothed
+  if (!full) integration.free_band_m = lc.rebuild_free_band_m;
   if (!full && lc.rebuild_max_range_m > 0.0) {
     integration.max_range_m = std::min(integration.max_range_m, lc.rebuild_max_range_m);
     integration.no_return_clear_m = std::min(integration.no_return_clear_m, integration.max_range_m);

@@ -32,6 +32,11 @@ struct IntegrationConfig {
   /// observation in front replaces an inferred inside) applies only against evidence that
   /// weighs at least this fraction of the new observation (0: always, as before).
   double guard_min_weight_ratio = 4.0;
+  /// Band mode (> 0): only the cells within this in front of a return and the truncation band
+  /// behind it are updated; beams without a return and the free space nearer to the sensor are
+  /// left alone. Loop closure rebuilds the map around the robots this way (raycasting needs
+  /// only the sign change at each surface), about 10x faster than whole rays. 0: whole rays.
+  double free_band_m = 0.0;
 
   std::string validate() const;
 };

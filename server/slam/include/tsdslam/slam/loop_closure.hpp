@@ -92,6 +92,9 @@ struct LoopClosureConfig {
   double rebuild_local_m = 12.0;
   /// ... but at most once per this much driving of a robot (a rebuild integrates every scan).
   double rebuild_every_m = 0.0;
+  /// ... and only the cells within this in front of each return (IntegrationConfig::free_band_m;
+  /// 0: whole rays, the free space too).
+  double rebuild_free_band_m = 0.2;
 
   std::string validate() const;
 };

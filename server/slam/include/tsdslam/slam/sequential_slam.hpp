@@ -71,7 +71,7 @@ class SequentialSlam {
   struct Node {
     int robot;
     double travel_m;
-    LaserScan scan;
+    LaserScan scan;                 // ranges smoothed as integration smooths them
     std::vector<uint8_t> excluded;  // footprint filter's beams (empty: none)
     ScanCloud cloud;                // for submaps (loop closure)
     std::vector<Eigen::Vector2d> points;  // MatchPoints of the scan, for closing loops
