@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
   app.add_flag("--loop-closure", loop_closure, "close loops (the default; kept for older scripts)");
   app.add_flag("--no-loop-closure", no_loop_closure,
                "tracking alone: no pose graph, no matches against submaps of older nearby scans, no map "
-               "rebuilds (about 3x faster; intel 0.061 m instead of 0.045 m, aces 1.6 m instead of 0.074 m)");
+               "rebuilds (about 1.7x faster; intel 0.061 m instead of 0.046 m, aces 1.6 m instead of 0.072 m)");
   app.add_flag("--dump-config", dump_config, "print the effective settings as YAML and exit");
   app.add_flag("--quiet", quiet, "no progress lines");
   CLI11_PARSE(app, argc, argv);
