@@ -2,7 +2,7 @@
 # Robustness of the core to where the map's cells fall: replays a CARMEN log (FLASER lines) with
 # its whole frame (pose and odometry fields) moved by a few millimetres and milliradians, which
 # leaves every relation unchanged, and scores each run.
-# usage: deploy/shifted-frames.sh NAME [tsdslam-offline options]   e.g. intel --loop-closure
+# usage: deploy/shifted-frames.sh NAME [tsdslam-offline options]   e.g. intel --no-loop-closure
 #   NAME: a log in ../shared/datasets with NAME.clf and NAME.rel
 # Prints one line per frame: the shift, the mean translational (m) and rotational (deg) error.
 set -euo pipefail
