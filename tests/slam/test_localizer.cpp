@@ -14,6 +14,16 @@
 namespace tsdslam::slam {
 namespace {
 
+/// Wheel odometry's step: the true one plus noise (5 % of the step in x and y; heading 0.02 rad
+/// per metre plus 0.005 per radian turned, as the datasets' odometry).
+Pose2 NoisyOdometryStep(Pose2 step, std::mt19937& rng, std::normal_distribution<double>& normal) {
+  const double len = std::hypot(step.x, step.y);
+  step.x += 0.05 * len * normal(rng);
+  step.y += 0.05 * len * normal(rng);
+  step.theta += (0.02 * len + 0.005 * std::abs(step.theta)) * normal(rng);
+  return step;
+}
+
 using test::kDeg;
 
 constexpr int kPoses = 200;
@@ -61,8 +71,7 @@ TEST(Localizer, TracksTheOfficeRouteWithNoisyOdometry) {
   std::mt19937 rng(2024);
   std::normal_distribution<double> normal(0.0, 1.0);
 
-  // Wheel odometry in its own frame: the true step plus noise (5 % of the step in x and y;
-  // heading 0.02 rad per metre plus 0.005 per radian turned, as the datasets' odometry).
+  // Wheel odometry in its own frame (NoisyOdometryStep).
   Pose2 T_odom_sensor{-3.0, 7.0, 1.0};
   Localizer localizer({}, truth.front());
   TsdGrid grid;
@@ -70,12 +79,7 @@ TEST(Localizer, TracksTheOfficeRouteWithNoisyOdometry) {
   double max_error_m = 0.0;
   for (size_t i = 0; i < truth.size(); ++i) {
     if (i > 0) {
-      Pose2 step = Between(truth[i - 1], truth[i]);
-      const double len = std::hypot(step.x, step.y);
-      step.x += 0.05 * len * normal(rng);
-      step.y += 0.05 * len * normal(rng);
-      step.theta += (0.02 * len + 0.005 * std::abs(step.theta)) * normal(rng);
-      T_odom_sensor = T_odom_sensor * step;
+      T_odom_sensor = T_odom_sensor * NoisyOdometryStep(Between(truth[i - 1], truth[i]), rng, normal);
     }
     LaserScan scan = sim::SimulateScan(world, truth[i], lidar, rng, 0.1 * static_cast<double>(i));
     scan.T_odom_sensor = T_odom_sensor;
@@ -122,12 +126,7 @@ std::vector<LocalizeResult> RunRouteWithTilt(int tilt_from, int tilt_to, TsdGrid
   std::vector<LocalizeResult> results;
   for (size_t i = 0; i < truth.size(); ++i) {
     if (i > 0) {
-      Pose2 step = Between(truth[i - 1], truth[i]);
-      const double len = std::hypot(step.x, step.y);
-      step.x += 0.05 * len * normal(rng);
-      step.y += 0.05 * len * normal(rng);
-      step.theta += (0.02 * len + 0.005 * std::abs(step.theta)) * normal(rng);
-      T_odom_sensor = T_odom_sensor * step;
+      T_odom_sensor = T_odom_sensor * NoisyOdometryStep(Between(truth[i - 1], truth[i]), rng, normal);
     }
     LaserScan scan = sim::SimulateScan(world, truth[i], lidar, rng, 0.1 * static_cast<double>(i));
     scan.T_odom_sensor = T_odom_sensor;

@@ -11,14 +11,6 @@
 
 namespace tsdslam::slam {
 
-SequentialSlam::SequentialSlam(const SlamConfig& config)
-    : config_(config), grid_(config.grid), footprint_(SquareFootprint(config.robot_half_size_m)) {}
-
-int SequentialSlam::addRobot(const Pose2& T_map_sensor_start) {
-  robots_.emplace_back(Localizer(config_.localizer, T_map_sensor_start));
-  return static_cast<int>(robots_.size()) - 1;
-}
-
 namespace {
 
 Eigen::Matrix3d DiagonalInformation(double sigma_m, double sigma_rad) {
@@ -26,7 +18,56 @@ Eigen::Matrix3d DiagonalInformation(double sigma_m, double sigma_rad) {
       .asDiagonal();
 }
 
+// The rigid motion T_b_a that best carries poses a onto poses b (2D Procrustes on positions;
+// with too few or coincident positions, the mean of the heading differences).
+Pose2 FitRigid(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
+  Eigen::Vector2d mean_a = Eigen::Vector2d::Zero(), mean_b = Eigen::Vector2d::Zero();
+  for (size_t k = 0; k < a.size(); ++k) {
+    mean_a += a[k].translation();
+    mean_b += b[k].translation();
+  }
+  mean_a /= static_cast<double>(a.size());
+  mean_b /= static_cast<double>(b.size());
+  double c = 0.0, s = 0.0, heading_sin = 0.0, heading_cos = 0.0;
+  for (size_t k = 0; k < a.size(); ++k) {
+    const Eigen::Vector2d p = a[k].translation() - mean_a, q = b[k].translation() - mean_b;
+    c += p.dot(q);
+    s += p.x() * q.y() - p.y() * q.x();
+    const double dtheta = WrapAngle(b[k].theta - a[k].theta);
+    heading_sin += std::sin(dtheta);
+    heading_cos += std::cos(dtheta);
+  }
+  const double theta = (c * c + s * s > 1e-6) ? std::atan2(s, c) : std::atan2(heading_sin, heading_cos);
+  const Eigen::Vector2d t = mean_b - Eigen::Rotation2Dd(theta).toRotationMatrix() * mean_a;
+  return Pose2{t.x(), t.y(), theta};
+}
+
+IntegrationConfig WithoutSmoothing(IntegrationConfig config) {
+  config.smoothing_half_window_beams = 0;
+  return config;
+}
+
 }  // namespace
+
+SequentialSlam::SequentialSlam(const SlamConfig& config)
+    : config_(config),
+      unsmoothed_integration_(WithoutSmoothing(config.integration)),
+      grid_(config.grid),
+      footprint_(SquareFootprint(config.robot_half_size_m)) {}
+
+bool SequentialSlam::nearRobot(const Pose2& T_map_node, double radius_m) const {
+  if (radius_m <= 0.0) return true;
+  for (const Robot& r : robots_) {
+    if (r.last_node >= 0 && (T_map_node.translation() - graph_.pose(r.last_node).translation()).norm() <= radius_m) return true;
+  }
+  return false;
+}
+
+int SequentialSlam::addRobot(const Pose2& T_map_sensor_start) {
+  robots_.emplace_back(Localizer(config_.localizer, T_map_sensor_start));
+  return static_cast<int>(robots_.size()) - 1;
+}
+
 
 ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   ProcessResult result;
@@ -50,10 +91,21 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     result.beams_on_robots = MarkBeamsOnRobots(scan, result.localize.T_map_sensor, others, config_.footprint, &excluded_);
     excluded = &excluded_;
   }
-  Integrate(grid_, scan, result.localize.T_map_sensor, config_.integration, excluded);
+  if (!loops) {
+    Integrate(grid_, scan, result.localize.T_map_sensor, config_.integration, excluded);
+    self.localizer.markIntegrated(result.localize.T_map_sensor);
+    result.integrated = true;
+    return result;
+  }
+  // The scan as integration sees it, smoothed once: now and at every rebuild.
+  LaserScan integrated = scan;
+  const IntegrationConfig& ci = config_.integration;
+  if (ci.smoothing_half_window_beams > 0) {
+    integrated.ranges_m = SmoothRanges(scan, ci.smoothing_half_window_beams, ci.smoothing_max_residual_m);
+  }
+  Integrate(grid_, integrated, result.localize.T_map_sensor, unsmoothed_integration_, excluded);
   self.localizer.markIntegrated(result.localize.T_map_sensor);
   result.integrated = true;
-  if (!loops) return result;
 
   // A new node, chained to the robot's last one by the motion tracking measured. Tracking runs
   // in the grid's frame (localize's "map" is the grid), the graph in the map's.
@@ -75,12 +127,6 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     // Smoothed once: the node's cloud (for submaps) and its points (for closing loops).
     const LocalizerConfig& loc = config_.localizer;
     const LaserScan smoothed = SmoothedForMatching(scan, loc);
-    // The scan as integration sees it (ranges smoothed once, not at every rebuild).
-    LaserScan integrated = scan;
-    const IntegrationConfig& ci = config_.integration;
-    if (ci.smoothing_half_window_beams > 0) {
-      integrated.ranges_m = SmoothRanges(scan, ci.smoothing_half_window_beams, ci.smoothing_max_residual_m);
-    }
     nodes_.push_back({robot, self.travel_m, std::move(integrated), excluded ? *excluded : std::vector<uint8_t>{},
                       MakeScanCloud(smoothed, loc.match_max_range_m), MatchPoints(smoothed, loc)});
   }
@@ -194,45 +240,15 @@ void SequentialSlam::applyCorrections() {
   const LoopClosureConfig& lc = config_.loop_closure;
   // Only the map around the robots matters to tracking: the nodes near them, where they were
   // integrated (grid frame) and where the graph now puts them.
-  std::vector<Eigen::Vector2d> grid_points, map_points;
   std::vector<int> near_nodes;
+  std::vector<Pose2> grid_poses, map_poses;
   for (int k = 0; k < graph_.nodeCount(); ++k) {
-    if (lc.rebuild_radius_m > 0.0) {
-      bool near = false;
-      for (const Robot& r : robots_) {
-        near |= r.last_node >= 0 && (graph_.pose(k).translation() - graph_.pose(r.last_node).translation()).norm() <= lc.rebuild_radius_m;
-      }
-      if (!near) continue;
-    }
-    if (in_grid_[static_cast<size_t>(k)]) near_nodes.push_back(k);
+    if (!in_grid_[static_cast<size_t>(k)] || !nearRobot(graph_.pose(k), lc.rebuild_radius_m)) continue;
+    near_nodes.push_back(k);
+    grid_poses.push_back(mapped_poses_[static_cast<size_t>(k)]);
+    map_poses.push_back(graph_.pose(k));
   }
-  // The rigid motion that best carries those nodes from the grid to the graph (2D Procrustes on
-  // positions; the rotation also turns headings).
-  Pose2 T_map_grid = T_map_grid_;
-  if (!near_nodes.empty()) {
-    Eigen::Vector2d grid_mean = Eigen::Vector2d::Zero(), map_mean = Eigen::Vector2d::Zero();
-    for (int k : near_nodes) {
-      grid_mean += mapped_poses_[static_cast<size_t>(k)].translation();
-      map_mean += graph_.pose(k).translation();
-    }
-    grid_mean /= static_cast<double>(near_nodes.size());
-    map_mean /= static_cast<double>(near_nodes.size());
-    double c = 0.0, s = 0.0, heading_sin = 0.0, heading_cos = 0.0;
-    for (int k : near_nodes) {
-      const Eigen::Vector2d a = mapped_poses_[static_cast<size_t>(k)].translation() - grid_mean;
-      const Eigen::Vector2d b = graph_.pose(k).translation() - map_mean;
-      c += a.dot(b);
-      s += a.x() * b.y() - a.y() * b.x();
-      const double dtheta = WrapAngle(graph_.pose(k).theta - mapped_poses_[static_cast<size_t>(k)].theta);
-      heading_sin += std::sin(dtheta);
-      heading_cos += std::cos(dtheta);
-    }
-    // Few or collinear nodes fix the rotation poorly: the headings' mean rotation then.
-    const double theta = (c * c + s * s > 1e-6) ? std::atan2(s, c) : std::atan2(heading_sin, heading_cos);
-    const Eigen::Matrix2d R = Eigen::Rotation2Dd(theta).toRotationMatrix();
-    const Eigen::Vector2d t = map_mean - R * grid_mean;
-    T_map_grid = Pose2{t.x(), t.y(), theta};
-  }
+  const Pose2 T_map_grid = near_nodes.empty() ? T_map_grid_ : FitRigid(grid_poses, map_poses);
   double max_m = 0.0, max_rad = 0.0;
   for (int k : near_nodes) {
     const Pose2 d = Between(T_map_grid * mapped_poses_[static_cast<size_t>(k)], graph_.pose(k));
@@ -266,8 +282,7 @@ void SequentialSlam::applyCorrections() {
 
 void SequentialSlam::rebuildMap(bool full) {
   const LoopClosureConfig& lc = config_.loop_closure;
-  IntegrationConfig integration = config_.integration;
-  integration.smoothing_half_window_beams = 0;  // the nodes keep their scans smoothed
+  IntegrationConfig integration = unsmoothed_integration_;  // the nodes keep their scans smoothed
   if (!full) integration.free_band_m = lc.rebuild_free_band_m;
   if (!full && lc.rebuild_max_range_m > 0.0) {
     integration.max_range_m = std::min(integration.max_range_m, lc.rebuild_max_range_m);
@@ -278,13 +293,7 @@ void SequentialSlam::rebuildMap(bool full) {
   std::fill(in_grid_.begin(), in_grid_.end(), 0);
   for (int k = 0; k < graph_.nodeCount(); ++k) {
     const Pose2 T_map_node = graph_.pose(k);
-    if (!full && lc.rebuild_local_m > 0.0) {
-      bool near = false;
-      for (const Robot& r : robots_) {
-        near |= r.last_node >= 0 && (T_map_node.translation() - graph_.pose(r.last_node).translation()).norm() <= lc.rebuild_local_m;
-      }
-      if (!near) continue;
-    }
+    if (!full && !nearRobot(T_map_node, lc.rebuild_local_m)) continue;
     const Node& n = nodes_[static_cast<size_t>(k)];
     Integrate(grid_, n.scan, T_map_node, integration, n.excluded.empty() ? nullptr : &n.excluded);
     mapped_poses_[static_cast<size_t>(k)] = T_map_node;

@@ -78,10 +78,13 @@ class SequentialSlam {
   };
 
   bool tryCloseLoop(int robot, int node);
+  // The node pose lies within radius_m of some robot's last node (radius 0: always).
+  bool nearRobot(const Pose2& T_map_node, double radius_m) const;
   void applyCorrections();
   void rebuildMap(bool full);  // full: every scan at its whole range (else see rebuild_max_range_m)
 
   SlamConfig config_;
+  IntegrationConfig unsmoothed_integration_;  // config_.integration for scans smoothed already
   TsdGrid grid_;
   std::vector<Robot> robots_;
   std::vector<Eigen::Vector2d> footprint_;
