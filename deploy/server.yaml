@@ -253,6 +253,28 @@ loop_closure:
   # ... and only the cells within this in front of each return (0: whole rays)
   rebuild_free_band_m: 0.2
 
+refinement:
+  # after the last scan, match every pose against the poses near it and optimize the graph once more (needs loop_closure)
+  enabled: false
+  # a pose's partners lie within this of it ...
+  radius_m: 3
+  # ... at most this many, the nearest
+  max_pairs_per_node: 8
+  # a partner's submap: its scan and this many of its robot's scans on each side
+  submap_half_nodes: 2
+  # scan points per match at most, evenly subsampled
+  max_points: 180
+  # a match is accepted with at least this fraction of the scan matched ...
+  min_inlier_ratio: 0.5
+  # ... and a point-to-line RMS of at most this
+  max_rms_m: 0.03
+  # uncertainty of a match edge
+  sigma_translation_m: 0.1
+  # ... its heading
+  sigma_rotation_rad: 0.02
+  # Cauchy kernel scale of match edges in sigmas (0: plain least squares)
+  robust_scale: 3
+
 occupancy:
   # cells with less weight stay unknown in the exported grid
   min_weight: 0

@@ -57,7 +57,8 @@ int main(int argc, char** argv) {
       "robot NAME (its log's file name without extension) goes to OUT-STEM.NAME.tum."};
   std::vector<std::string> logs;
   std::string trajectory_path, map_prefix, config_path, diagnostics_path;
-  bool no_odom = false, dump_config = false, quiet = false, loop_closure = false, no_loop_closure = false;
+  bool no_odom = false, dump_config = false, quiet = false, loop_closure = false, no_loop_closure = false,
+       no_refine = false;
   app.add_option("--log", logs, "CARMEN log (repeat for several robots)");
   app.add_option("--trajectory", trajectory_path, "output TUM trajectory: one pose per scan at its ipc_timestamp");
   app.add_option("--map", map_prefix, "write PREFIX.pgm + PREFIX.yaml (map_server) and PREFIX.png (trajectories drawn)");
@@ -67,7 +68,10 @@ int main(int argc, char** argv) {
   app.add_flag("--loop-closure", loop_closure, "close loops (the default; kept for older scripts)");
   app.add_flag("--no-loop-closure", no_loop_closure,
                "tracking alone: no pose graph, no matches against submaps of older nearby scans, no map "
-               "rebuilds (about 1.7x faster; intel 0.061 m instead of 0.046 m, aces 1.6 m instead of 0.072 m)");
+               "rebuilds, no refinement (about 2x faster; intel 0.061 m instead of 0.045 m, aces 1.6 m instead of 0.060 m)");
+  app.add_flag("--no-refine", no_refine,
+               "skip the final refinement (each pose matched against the poses near it, then the graph "
+               "optimized once more; needs loop closure)");
   app.add_flag("--dump-config", dump_config, "print the effective settings as YAML and exit");
   app.add_flag("--quiet", quiet, "no progress lines");
   CLI11_PARSE(app, argc, argv);
@@ -82,6 +86,7 @@ int main(int argc, char** argv) {
   if (no_odom) config.localizer.use_odometry = false;
   if (loop_closure) config.loop_closure.enabled = true;
   if (no_loop_closure) config.loop_closure.enabled = false;
+  if (no_refine) config.refinement.enabled = false;
   if (dump_config) {
     std::fputs(common::ConfigToYaml(config).c_str(), stdout);
     return 0;
@@ -180,6 +185,12 @@ int main(int argc, char** argv) {
   if (diagnostics != nullptr) std::fclose(diagnostics);
   // Every pose as the final pose graph has it, and (when a map is written) the map rebuilt from
   // those poses; the trajectory needs only the graph.
+  if (!quiet && config.loop_closure.enabled && config.refinement.enabled) {
+    std::fprintf(stderr, "refining: every pose against the poses near it ...\n");
+  }
+  const auto t_refine = Clock::now();
+  const slam::RefinementResult refined = slam_system.refine();
+  const double refine_secs = std::chrono::duration<double>(Clock::now() - t_refine).count();
   if (!map_prefix.empty()) slam_system.finish();
   for (Robot& r : robots) {
     for (size_t k = 0; k < r.results.size(); ++k) r.trajectory[k].pose = slam_system.correctedPose(r.results[k]);
@@ -212,6 +223,8 @@ int main(int argc, char** argv) {
   const slam::SequentialSlamStats& stats = slam_system.stats();
   std::printf("loop closure: %d nodes, %d attempts, %d loops closed, %d map rebuilds\n", stats.nodes,
               stats.loop_attempts, stats.loops_closed, stats.map_rebuilds);
+  std::printf("refinement: %d of %d matches accepted, %.2f s%s\n", refined.pairs_matched, refined.pairs_tried,
+              refine_secs, refined.solved ? "" : " (not applied)");
   std::printf("peak memory: %.1f MiB (map %.1f MiB in %zu partitions)\n", PeakMemoryMiB(),
               grid.memoryBytes() / 1048576.0, grid.partitionCount());
   return 0;

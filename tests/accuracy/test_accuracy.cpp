@@ -14,6 +14,8 @@ namespace {
 
 struct LogRun {
   common::RelationErrors errors;
+  common::RelationErrors errors_unrefined;  // before the final refinement
+  slam::RefinementResult refinement;
   int failed = 0;
   slam::SequentialSlamStats stats;
 };
@@ -40,37 +42,48 @@ LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loo
     trajectory.push_back({scan.stamp_s, result.localize.T_map_sensor});
   }
   run.stats = slam_system.stats();  // before the final rebuild
+  const std::vector<common::Relation> relations = common::ReadRelations(dir + "/" + name + ".rel");
+  for (size_t k = 0; k < results.size(); ++k) trajectory[k].pose = slam_system.correctedPose(results[k]);
+  run.errors_unrefined = common::EvaluateRelations(trajectory, relations);
+  run.refinement = slam_system.refine();
   slam_system.finish();
   for (size_t k = 0; k < results.size(); ++k) trajectory[k].pose = slam_system.correctedPose(results[k]);
-  run.errors = common::EvaluateRelations(trajectory, common::ReadRelations(dir + "/" + name + ".rel"));
+  run.errors = common::EvaluateRelations(trajectory, relations);
   return run;
 }
 
 // The frames of the shifted-frame tests (deploy/shifted-frames.sh uses the same and one more).
 const slam::Pose2 kShifts[] = {{0.003, -0.002, 0.002}, {-0.004, 0.005, -0.004}};
 
-// Measured: 0.0462 m, 0.57 deg; 279 loops closed, 17 map rebuilds during the run (71 before
-// corrections that move the map around the robot rigidly moved the grid's frame instead).
+// Measured: 0.0447 m, 0.57 deg (0.0462 m before the final refinement); 279 loops closed, 17 map
+// rebuilds during the run (71 before corrections that move the map around the robot rigidly
+// moved the grid's frame instead); 4,881 refinement matches.
 TEST(Accuracy, Intel) {
   const LogRun run = RunLog("intel");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
+  RecordProperty("unrefined_translation_mean_m", std::to_string(run.errors_unrefined.translation_mean_m));
   RecordProperty("map_rebuilds", std::to_string(run.stats.map_rebuilds));
   EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
   EXPECT_LT(run.errors.translation_mean_m, 0.05);
   EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
   EXPECT_GE(run.stats.loops_closed, 150);
   EXPECT_LE(run.stats.map_rebuilds, 30);
+  EXPECT_GE(run.refinement.pairs_matched, 3000);
+  EXPECT_LT(run.errors.translation_mean_m, run.errors_unrefined.translation_mean_m);
 }
 
-// ACES: long corridors seen end-on, a 150 m first loop. Measured: 0.0720 m, 0.72 deg, 35 loops
-// closed (1.60 m without loop closure: most of its relations are revisits).
+// ACES: long corridors seen end-on, a 150 m first loop. Measured: 0.0598 m, 0.54 deg (0.0720 m,
+// 0.72 deg before the final refinement, which brings its revisit relations from 0.064 m to
+// 0.048 m), 35 loops closed (1.60 m without loop closure: most of its relations are revisits).
 TEST(Accuracy, Aces) {
   const LogRun run = RunLog("aces");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
+  RecordProperty("unrefined_translation_mean_m", std::to_string(run.errors_unrefined.translation_mean_m));
   EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
-  EXPECT_LT(run.errors.translation_mean_m, 0.09);
-  EXPECT_LT(run.errors.rotation_mean_deg, 1.0);
+  EXPECT_LT(run.errors.translation_mean_m, 0.065);
+  EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
   EXPECT_GE(run.stats.loops_closed, 10);
+  EXPECT_LT(run.errors.translation_mean_m, run.errors_unrefined.translation_mean_m - 0.005);
 }
 
 // Tracking alone (tsdslam-offline --no-loop-closure, the server's settings). Measured: 0.0605 m,
@@ -86,7 +99,7 @@ TEST(Accuracy, IntelTrackingOnly) {
 
 // The same log with its frame moved by a few millimetres and a fraction of a degree must score
 // about the same: the result must not hinge on where the map's cells happen to fall.
-// Measured: 0.0488 m and 0.0459 m (base 0.0462 m).
+// Measured: 0.0463 m and 0.0455 m (base 0.0447 m).
 TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
   const LogRun base = RunLog("intel");
   for (const slam::Pose2& shift : kShifts) {
@@ -99,15 +112,16 @@ TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
   }
 }
 
-// Measured: 0.0690 m and 0.0651 m (base 0.0720 m).
+// Measured: 0.0591 m and 0.0602 m (base 0.0598 m; before the final refinement 0.0690 m and
+// 0.0651 m, base 0.0720 m).
 TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
   const LogRun base = RunLog("aces");
   for (const slam::Pose2& shift : kShifts) {
     const LogRun run = RunLog("aces", shift);
     RecordProperty("shifted_translation_mean_m", std::to_string(run.errors.translation_mean_m));
-    EXPECT_LT(run.errors.translation_mean_m, 0.09);
-    EXPECT_NEAR(run.errors.translation_mean_m, base.errors.translation_mean_m, 0.02);
-    EXPECT_LT(run.errors.rotation_mean_deg, 1.0);
+    EXPECT_LT(run.errors.translation_mean_m, 0.065);
+    EXPECT_NEAR(run.errors.translation_mean_m, base.errors.translation_mean_m, 0.01);
+    EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
   }
 }
 

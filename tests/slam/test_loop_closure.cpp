@@ -6,6 +6,8 @@
 
 #include "tsdslam/slam/loop_closure.hpp"
 #include "tsdslam/slam/pose_graph.hpp"
+#include "tsdslam/slam/sequential_slam.hpp"
+#include "tsdslam/slam/slam_config.hpp"
 
 namespace tsdslam::slam {
 namespace {
@@ -87,6 +89,32 @@ TEST(LoopClosure, RenderedCloudsLieOnTheSurface) {
     EXPECT_LT(n_view.x(), -0.99);
   }
   EXPECT_GT(hits, 100);
+}
+
+// The refinement's settings are checked like every other section's, and a run without loop
+// closure (no graph) has nothing to refine.
+TEST(Refinement, BadSettingsAreNamedAndNoGraphMeansNoRefinement) {
+  RefinementConfig config;
+  EXPECT_TRUE(config.validate().empty());
+  config.max_pairs_per_node = 0;
+  EXPECT_NE(config.validate().find("max_pairs_per_node"), std::string::npos);
+  config = RefinementConfig{};
+  config.radius_m = -1.0;
+  EXPECT_NE(config.validate().find("radius_m"), std::string::npos);
+  config = RefinementConfig{};
+  config.max_points = 5;
+  EXPECT_NE(config.validate().find("max_points"), std::string::npos);
+
+  SlamConfig slam_config;
+  slam_config.refinement.max_rms_m = 0.0;
+  EXPECT_EQ(slam_config.validate().rfind("refinement: ", 0), 0u);
+  slam_config = SlamConfig{};
+  slam_config.loop_closure.enabled = false;
+  SequentialSlam slam(slam_config);
+  slam.addRobot(Pose2{});
+  const RefinementResult result = slam.refine();
+  EXPECT_EQ(result.pairs_tried, 0);
+  EXPECT_FALSE(result.solved);
 }
 
 }  // namespace

@@ -6,6 +6,18 @@
 
 namespace tsdslam::slam {
 
+std::string RefinementConfig::validate() const {
+  std::ostringstream why;
+  if (!(radius_m > 0.0)) why << "radius_m must be positive";
+  else if (max_pairs_per_node < 1) why << "max_pairs_per_node below 1";
+  else if (submap_half_nodes < 0) why << "submap_half_nodes below 0";
+  else if (max_points < 20) why << "max_points below 20";
+  else if (!(min_inlier_ratio >= 0.0 && min_inlier_ratio <= 1.0)) why << "min_inlier_ratio outside [0, 1]";
+  else if (!(max_rms_m > 0.0 && sigma_translation_m > 0.0 && sigma_rotation_rad > 0.0)) why << "max_rms_m and the sigmas must be positive";
+  else if (!(robust_scale >= 0.0)) why << "robust_scale must be >= 0";
+  return why.str();
+}
+
 std::string LoopClosureConfig::validate() const {
   std::ostringstream why;
   if (!(search_radius_m > 0.0 && min_travel_m >= 0.0 && attempt_every_m >= 0.0))

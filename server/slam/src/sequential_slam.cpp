@@ -302,6 +302,64 @@ void SequentialSlam::rebuildMap(bool full) {
   ++stats_.map_rebuilds;
 }
 
+RefinementResult SequentialSlam::refine() {
+  RefinementResult result;
+  const RefinementConfig& rc = config_.refinement;
+  const int n = graph_.nodeCount();
+  if (!config_.loop_closure.enabled || !rc.enabled || n < 2) return result;
+  // Each robot's nodes in order, for the partners' submaps.
+  std::vector<std::vector<int>> by_robot(robots_.size());
+  std::vector<int> position(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    auto& list = by_robot[static_cast<size_t>(nodes_[static_cast<size_t>(k)].robot)];
+    position[static_cast<size_t>(k)] = static_cast<int>(list.size());
+    list.push_back(k);
+  }
+  // Matches first, all at the poses the run ended with; then one optimization.
+  std::vector<PoseGraphEdge> edges;
+  std::vector<std::pair<double, int>> partners;
+  std::vector<std::pair<const ScanCloud*, Pose2>> clouds;
+  std::vector<Eigen::Vector2d> points;
+  const Eigen::Matrix3d information = DiagonalInformation(rc.sigma_translation_m, rc.sigma_rotation_rad);
+  for (int k = 1; k < n; ++k) {
+    const Node& me = nodes_[static_cast<size_t>(k)];
+    const Pose2 T_map_node = graph_.pose(k);
+    // At most max_points of the scan's points, evenly spread.
+    points.clear();
+    const size_t count = me.points.size(), wanted = static_cast<size_t>(rc.max_points);
+    for (size_t q = 0; q < std::min(count, wanted); ++q) points.push_back(me.points[q * count / std::min(count, wanted)]);
+    partners.clear();
+    for (int j = 0; j < k; ++j) {
+      const double d = (graph_.pose(j).translation() - T_map_node.translation()).norm();
+      if (d <= rc.radius_m) partners.emplace_back(d, j);
+    }
+    const size_t keep = std::min(partners.size(), static_cast<size_t>(rc.max_pairs_per_node));
+    std::partial_sort(partners.begin(), partners.begin() + static_cast<std::ptrdiff_t>(keep), partners.end());
+    partners.resize(keep);
+    for (const auto& [distance_m, j] : partners) {
+      (void)distance_m;
+      const std::vector<int>& path = by_robot[static_cast<size_t>(nodes_[static_cast<size_t>(j)].robot)];
+      const int at = position[static_cast<size_t>(j)];
+      clouds.clear();
+      for (int q = std::max(0, at - rc.submap_half_nodes);
+           q <= std::min(static_cast<int>(path.size()) - 1, at + rc.submap_half_nodes); ++q) {
+        const int node = path[static_cast<size_t>(q)];
+        if (node != k) clouds.emplace_back(&nodes_[static_cast<size_t>(node)].cloud, graph_.pose(node));
+      }
+      ++result.pairs_tried;
+      const VirtualScan model = RenderClouds(clouds, T_map_node, 720, config_.localizer.raycast.max_range_m);
+      if (model.hitCount() < 20) continue;
+      const Registration reg = RegisterPointToLine(points, model, T_map_node, config_.localizer.registration);
+      if (!reg.accepted || reg.inlier_ratio < rc.min_inlier_ratio || reg.rms_m > rc.max_rms_m) continue;
+      edges.push_back({j, k, Between(graph_.pose(j), reg.T_map_sensor), information, rc.robust_scale});
+    }
+  }
+  for (const PoseGraphEdge& edge : edges) graph_.addEdge(edge);
+  result.pairs_matched = static_cast<int>(edges.size());
+  if (!edges.empty()) result.solved = graph_.optimize(PoseGraphOptimizeConfig{}).solved;
+  return result;
+}
+
 void SequentialSlam::finish() {
   if (!config_.loop_closure.enabled || graph_.nodeCount() == 0) return;
   for (int k = 0; k < graph_.nodeCount(); ++k) {

@@ -71,6 +71,7 @@ struct ServerConfig {
 
   static slam::SlamConfig WithoutLoopClosure(slam::SlamConfig config) {
     config.loop_closure.enabled = false;
+    config.refinement.enabled = false;  // an offline step on the loop-closure graph
     return config;
   }
 };

@@ -9,22 +9,20 @@
 // z-buffer per ray), so a candidate costs microseconds to build. After the graph is optimized
 // the shared map is rebuilt from the corrected poses.
 //
-// Off by default (tsdslam-offline --loop-closure turns it on): it pays in accuracy but not yet
-// in speed, as a rebuild integrates scans again. A correction that moves the map around the
-// robots rigidly (the best 2D rigid fit of the nearby nodes, from where they were integrated to
-// where the graph now puts them, leaves them within rebuild_min_correction_*) moves the grid's
-// frame instead: tracking goes on in the grid, the graph's poses are the grid's carried by that
-// transform (intel: 15 rebuilds instead of 71, same accuracy). Otherwise the map is rebuilt,
-// locally during the run (the scans taken within rebuild_local_m of a robot, returns up to
-// rebuild_max_range_m): tracking needs a consistent map around the robot, and a local one
-// tracks better than the whole map (intel 0.0489 m with whole rebuilds, 0.0460 m with local
-// ones); the whole map is rebuilt at the end when a map is wanted (finish()).
-// Measured here (README has the commands): intel 0.0471 m / 0.56 deg (0.0745 m without loop
-// closure; 0.047-0.064 m over shifted frames), 231 closures, 150 scans/s; aces 0.59 m (0.89 m
-// without; chaotic, 0.59-1.5 m over shifted frames: its drift outgrows the search window before
-// most revisits); csail-raw ~94 scans/s instead of ~270, most of it in rebuilds. Without any
-// rebuild during the run intel falls to 0.17 m: tracking jumps onto its old map while the graph
-// pulls elsewhere.
+// On by default in tsdslam-offline (--no-loop-closure: tracking alone); the server does not run
+// it yet. A correction that moves the map around the robots rigidly (the best 2D rigid fit of
+// the nearby nodes, from where they were integrated to where the graph now puts them, leaves
+// them within rebuild_min_correction_*) moves the grid's frame instead: tracking goes on in the
+// grid, the graph's poses are the grid's carried by that transform (intel: 17 rebuilds instead
+// of 71, same accuracy). Otherwise the map is rebuilt, locally during the run (the scans taken
+// within rebuild_local_m of a robot, returns up to rebuild_max_range_m, only a band in front of
+// each return): tracking needs a consistent map around the robot; the whole map is rebuilt at
+// the end when a map is wanted (finish()). After the last scan, RefinementConfig adds dense
+// short matches between all nearby poses and optimizes once more.
+// Measured here (README has the commands): intel 0.0447 m / 0.57 deg (0.0605 m without loop
+// closure), 279 closures; aces 0.0598 m / 0.54 deg (1.60 m without: its 150 m first loop
+// returns metres off, hence the wide two-level search); csail-raw about 120 scans/s instead of
+// about 250 without loop closure, a fifth of it in rebuilds, a fifth in the refinement.
 
 #include <string>
 #include <utility>
@@ -95,6 +93,39 @@ struct LoopClosureConfig {
   /// ... and only the cells within this in front of each return (IntegrationConfig::free_band_m;
   /// 0: whole rays, the free space too).
   double rebuild_free_band_m = 0.2;
+
+  std::string validate() const;
+};
+
+/// Final refinement, once every scan is in (offline replay): each node is matched by ICP
+/// against a small submap around each of the nodes nearest to it (any robot, any time, any
+/// heading), and every accepted match becomes a robust edge of the pose graph, which is then
+/// optimized once more. Loop closure during the run keeps tracking on a consistent map with a
+/// few wide searches; this adds the dense web of short, well-overlapping matches that a
+/// revisit offers (intel 4,881 of them, aces 1,465), which the online closures leave out. On
+/// aces its revisit relations fall from 0.064 m to 0.051 m (the reference map's own floor, its
+/// scans registered against it from the reference poses: 0.046 m), relations between scans ten
+/// apart from 0.125 m to 0.107 m, all 0.0720 -> 0.0598 m; intel 0.0462 -> 0.0447 m. Needs
+/// loop_closure.enabled (the graph). With every partner instead of the nearest 8 (about four
+/// times the matches): aces 0.0586 m, intel 0.0445 m.
+struct RefinementConfig {
+  bool enabled = true;
+  /// A node's partners: the nodes whose pose lies within this of its own ...
+  double radius_m = 3.0;
+  /// ... at most this many of them, the nearest.
+  int max_pairs_per_node = 8;
+  /// A partner's submap: its scan and this many of its robot's nodes on each side.
+  int submap_half_nodes = 2;
+  /// Scan points per match at most, evenly subsampled (csail-raw's 361: half the time, same
+  /// accuracy on intel and aces, whose 180 are all used).
+  int max_points = 180;
+  /// Acceptance of a match.
+  double min_inlier_ratio = 0.5;
+  double max_rms_m = 0.03;
+  /// Uncertainty of a match edge, and its Cauchy kernel scale in sigmas.
+  double sigma_translation_m = 0.1;
+  double sigma_rotation_rad = 0.02;
+  double robust_scale = 3.0;
 
   std::string validate() const;
 };

@@ -28,6 +28,12 @@ struct ProcessResult {
   bool loop_closed = false;  // this scan closed a loop
 };
 
+struct RefinementResult {
+  int pairs_tried = 0;
+  int pairs_matched = 0;  // edges added
+  bool solved = false;    // the optimization ran (false: nothing to refine, or singular)
+};
+
 struct SequentialSlamStats {
   int nodes = 0;
   int loop_attempts = 0;
@@ -48,6 +54,9 @@ class SequentialSlam {
   /// The pose of a processed scan after every correction so far (see ProcessResult).
   Pose2 correctedPose(const ProcessResult& result) const;
 
+  /// Final refinement (RefinementConfig) after the last scan, before finish(); afterwards
+  /// correctedPose() gives every scan's refined pose. Does nothing without loop closure.
+  RefinementResult refine();
   /// Brings the map in line with the final graph (a rebuild when corrections are pending).
   void finish();
 

@@ -19,6 +19,7 @@ struct SlamConfig {
   OccupancyConfig occupancy;
   FootprintFilterConfig footprint;
   LoopClosureConfig loop_closure;
+  RefinementConfig refinement;
   /// Half-size of each robot's square footprint, for the footprint filter.
   double robot_half_size_m = 0.3;
 
@@ -29,6 +30,7 @@ struct SlamConfig {
     if (auto why = localizer.validate(); !why.empty()) return "localizer: " + why;
     if (auto why = localizer.correlative.validate(); !why.empty()) return "correlative: " + why;
     if (auto why = loop_closure.validate(); !why.empty()) return "loop_closure: " + why;
+    if (auto why = refinement.validate(); !why.empty()) return "refinement: " + why;
     if (!(robot_half_size_m > 0.0)) return "robot_half_size_m must be positive";
     return {};
   }
