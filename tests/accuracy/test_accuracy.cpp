@@ -7,6 +7,7 @@
 
 #include "tsdslam/common/carmen_log.hpp"
 #include "tsdslam/common/evaluation.hpp"
+#include "tsdslam/common/trajectory_io.hpp"
 #include "tsdslam/slam/sequential_slam.hpp"
 
 namespace tsdslam {
@@ -123,6 +124,57 @@ TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
     EXPECT_NEAR(run.errors.translation_mean_m, base.errors.translation_mean_m, 0.01);
     EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
   }
+}
+
+// Two robots mapping one building at once (deploy/two-robots.sh does the same from the shell):
+// the first half of intel's scans is robot A, the second half robot B, moved back in time so
+// that both drive at once and starting at its reference pose; one shared map, scored together,
+// relations between the two robots included. Measured: 0.0832 m (0.0899 m before the final
+// refinement; one robot: 0.0447 m; the script, whose logs pass through text at 6 decimals,
+// 0.0768 m / 0.0834 m, and 0.0841 m tracking alone). Not yet as good as one robot: a known
+// gap, guarded here against getting worse.
+TEST(Accuracy, IntelAsTwoRobotsAtOnce) {
+  const std::string dir = TSDSLAM_DATASETS_DIR;
+  const common::CarmenLog log = common::ReadCarmenLog(dir + "/intel.clf");
+  const common::Trajectory reference = common::ReadTum(dir + "/intel.ref.tum");
+  ASSERT_EQ(reference.size(), log.scans.size());
+  const size_t half = log.scans.size() / 2;
+  const double shift_s = log.scans[half].stamp_s - log.scans.front().stamp_s;
+  // B's odometry frame moved so that its first pose is its reference pose.
+  const slam::Pose2 T_map_odom_b = reference[half].pose * log.scans[half].T_odom_sensor.value().inverse();
+  std::vector<slam::LaserScan> b(log.scans.begin() + static_cast<std::ptrdiff_t>(half), log.scans.end());
+  for (auto& scan : b) {
+    scan.T_odom_sensor = T_map_odom_b * *scan.T_odom_sensor;
+    scan.stamp_s -= shift_s;
+  }
+  slam::SequentialSlam slam_system(slam::SlamConfig{});
+  const int robot_a = slam_system.addRobot(*log.scans.front().T_odom_sensor);
+  const int robot_b = slam_system.addRobot(*b.front().T_odom_sensor);
+  std::vector<slam::ProcessResult> results_a, results_b;
+  size_t ia = 0, ib = 0;
+  while (ia < half || ib < b.size()) {
+    if (ib >= b.size() || (ia < half && log.scans[ia].stamp_s <= b[ib].stamp_s)) {
+      results_a.push_back(slam_system.process(robot_a, log.scans[ia++]));
+    } else {
+      results_b.push_back(slam_system.process(robot_b, b[ib++]));
+    }
+  }
+  auto both = [&]() {
+    common::Trajectory trajectory;
+    for (size_t k = 0; k < half; ++k) trajectory.push_back({log.scans[k].stamp_s, slam_system.correctedPose(results_a[k])});
+    for (size_t k = 0; k < b.size(); ++k) trajectory.push_back({b[k].stamp_s + shift_s, slam_system.correctedPose(results_b[k])});
+    return trajectory;
+  };
+  const std::vector<common::Relation> relations = common::ReadRelations(dir + "/intel.rel");
+  const common::RelationErrors unrefined = common::EvaluateRelations(both(), relations);
+  slam_system.refine();
+  const common::RelationErrors errors = common::EvaluateRelations(both(), relations);
+  RecordProperty("translation_mean_m", std::to_string(errors.translation_mean_m));
+  RecordProperty("unrefined_translation_mean_m", std::to_string(unrefined.translation_mean_m));
+  EXPECT_EQ(errors.relations_matched, errors.relations_total);
+  EXPECT_LT(errors.translation_mean_m, 0.1);
+  EXPECT_LT(errors.rotation_mean_deg, 0.8);
+  EXPECT_LT(errors.translation_mean_m, unrefined.translation_mean_m);
 }
 
 }  // namespace

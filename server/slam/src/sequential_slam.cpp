@@ -64,7 +64,7 @@ bool SequentialSlam::nearRobot(const Pose2& T_map_node, double radius_m) const {
 }
 
 int SequentialSlam::addRobot(const Pose2& T_map_sensor_start) {
-  robots_.emplace_back(Localizer(config_.localizer, T_map_sensor_start));
+  robots_.emplace_back(Localizer(config_.localizer, T_map_sensor_start), T_map_sensor_start);
   return static_cast<int>(robots_.size()) - 1;
 }
 
@@ -72,6 +72,9 @@ int SequentialSlam::addRobot(const Pose2& T_map_sensor_start) {
 ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   ProcessResult result;
   Robot& self = robots_[static_cast<size_t>(robot)];
+  // A robot whose first scan comes after corrections moved the grid's frame starts where its
+  // start pose lies in the grid.
+  if (!self.started) self.localizer.setPose(T_map_grid_.inverse() * self.T_map_sensor_start);
   result.localize = self.localizer.localize(grid_, scan);
   self.started = true;
   const bool loops = config_.loop_closure.enabled;
