@@ -122,6 +122,28 @@ RelationErrors EvaluateRelations(const Trajectory& estimate, const std::vector<R
   return result;
 }
 
+RelationsByKind SplitRelationsByKind(const Trajectory& estimate, const std::vector<Relation>& relations,
+                                     double max_stamp_gap_s) {
+  RelationsByKind kinds;
+  const StampIndex index(estimate);
+  std::vector<double> stamps;
+  stamps.reserve(estimate.size());
+  for (const StampedPose& p : estimate) stamps.push_back(p.stamp_s);
+  std::sort(stamps.begin(), stamps.end());
+  auto rank = [&](long i) {
+    const double stamp = estimate[static_cast<size_t>(i)].stamp_s;
+    return std::lower_bound(stamps.begin(), stamps.end(), stamp) - stamps.begin();
+  };
+  for (const Relation& relation : relations) {
+    const long i1 = index.Nearest(relation.stamp1_s, max_stamp_gap_s);
+    const long i2 = index.Nearest(relation.stamp2_s, max_stamp_gap_s);
+    if (i1 < 0 || i2 < 0) continue;
+    const auto gap = std::abs(rank(i2) - rank(i1));
+    (gap == 1 ? kinds.consecutive : gap == 10 ? kinds.ten_apart : kinds.revisits).push_back(relation);
+  }
+  return kinds;
+}
+
 AteResult AbsoluteTrajectoryError(const Trajectory& estimate, const Trajectory& reference,
                                   bool align_se2, double max_stamp_gap_s) {
   AteResult result;

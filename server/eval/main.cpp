@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -24,11 +25,14 @@ struct EvalConfig {
   std::string reference_path;  // empty: no ATE
   std::string json_path;       // empty: no JSON
   bool align_se2 = false;
+  bool by_kind = false;
   double max_stamp_gap_s = 0.05;
 };
 
 struct EvalReport {
   tsdslam::common::RelationErrors relations;
+  // With --by-kind: consecutive, ten apart, revisits.
+  std::optional<std::array<tsdslam::common::RelationErrors, 3>> kinds;
   std::optional<tsdslam::common::AteResult> ate;
   bool ate_aligned = false;
   bool has_relations = true;
@@ -53,6 +57,14 @@ std::string SummaryText(const EvalReport& report) {
                    r.translation_std_m, r.translation_max_m);
     text += Format("rotation error:    %.3f +- %.3f deg (max %.3f)\n", r.rotation_mean_deg,
                    r.rotation_std_deg, r.rotation_max_deg);
+  }
+  if (report.kinds) {
+    const char* names[3] = {"consecutive", "ten apart", "revisits"};
+    for (int k = 0; k < 3; ++k) {
+      const tsdslam::common::RelationErrors& e = (*report.kinds)[static_cast<size_t>(k)];
+      text += Format("  %-11s %5d relations: %.4f m, %.3f deg\n", names[k], e.relations_matched,
+                     e.translation_mean_m, e.rotation_mean_deg);
+    }
   }
   if (report.ate) {
     text += Format("ate (%s): rmse %.4f m, mean %.4f m, max %.4f m over %d poses\n",
@@ -97,6 +109,13 @@ EvalReport Evaluate(const EvalConfig& config) {
   if (report.has_relations) {
     const std::vector<common::Relation> relations = common::ReadRelations(config.relations_path);
     report.relations = common::EvaluateRelations(estimate, relations, config.max_stamp_gap_s);
+    if (config.by_kind) {
+      const common::RelationsByKind kinds = common::SplitRelationsByKind(estimate, relations, config.max_stamp_gap_s);
+      report.kinds = std::array<common::RelationErrors, 3>{
+          common::EvaluateRelations(estimate, kinds.consecutive, config.max_stamp_gap_s),
+          common::EvaluateRelations(estimate, kinds.ten_apart, config.max_stamp_gap_s),
+          common::EvaluateRelations(estimate, kinds.revisits, config.max_stamp_gap_s)};
+    }
   }
   if (!config.reference_path.empty()) {
     const common::Trajectory reference = common::ReadTum(config.reference_path);
@@ -126,6 +145,9 @@ int main(int argc, char** argv) {
                "Fit the best rigid 2D transform before the absolute error")
       ->needs(reference);
   app.add_option("--json", config.json_path, "Also write the figures to this JSON file");
+  app.add_flag("--by-kind", config.by_kind,
+               "Also score the three kinds of relations apart: consecutive scans, scans ten apart, "
+               "revisits (told apart by the poses between the two stamps: 1, 10, other)");
   app.add_option("--max-stamp-gap", config.max_stamp_gap_s,
                  "Largest stamp difference (s) at which poses are matched")
       ->check(CLI::NonNegativeNumber)

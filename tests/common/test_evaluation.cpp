@@ -192,5 +192,18 @@ TEST(AbsoluteTrajectoryError, IntelReferenceAgainstItselfIsZero) {
   EXPECT_EQ(ate.max_m, 0.0);
 }
 
+// The three kinds of the datasets' relations are told apart by the poses between their stamps.
+TEST(SplitRelationsByKind, ConsecutiveTenApartAndRevisits) {
+  common::Trajectory estimate;
+  for (int k = 29; k >= 0; --k) estimate.push_back({100.0 + k, slam::Pose2{double(k), 0.0, 0.0}});  // unsorted
+  const std::vector<common::Relation> relations = {
+      {100.0, 101.0, {}}, {103.0, 113.0, {}}, {100.0, 125.0, {}}, {105.0, 107.0, {}}, {100.0, 500.0, {}}};
+  const common::RelationsByKind kinds = common::SplitRelationsByKind(estimate, relations);
+  ASSERT_EQ(kinds.consecutive.size(), 1u);
+  ASSERT_EQ(kinds.ten_apart.size(), 1u);
+  EXPECT_EQ(kinds.revisits.size(), 2u);  // the relation at 500 s matches no pose
+  EXPECT_DOUBLE_EQ(kinds.ten_apart[0].stamp1_s, 103.0);
+}
+
 }  // namespace
 }  // namespace tsdslam::common

@@ -41,6 +41,18 @@ struct RelationErrors {
 RelationErrors EvaluateRelations(const Trajectory& estimate, const std::vector<Relation>& relations,
                                  double max_stamp_gap_s = 0.05);
 
+/// The datasets' relations come in three kinds (../shared/datasets/README.md): consecutive scans,
+/// scans ten apart, and revisits. They are told apart by how many poses of the estimate (sorted
+/// by stamp) lie between the two matched poses: 1, 10, anything else. Relations without a pose
+/// within max_stamp_gap_s at both stamps are left out.
+struct RelationsByKind {
+  std::vector<Relation> consecutive;
+  std::vector<Relation> ten_apart;
+  std::vector<Relation> revisits;
+};
+RelationsByKind SplitRelationsByKind(const Trajectory& estimate, const std::vector<Relation>& relations,
+                                     double max_stamp_gap_s = 0.05);
+
 /// Position error of an estimate against a reference trajectory.
 struct AteResult {
   /// Reference poses that had an estimated pose within the stamp gap.

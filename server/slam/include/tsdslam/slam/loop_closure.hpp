@@ -103,11 +103,12 @@ struct LoopClosureConfig {
 /// optimized once more. Loop closure during the run keeps tracking on a consistent map with a
 /// few wide searches; this adds the dense web of short, well-overlapping matches that a
 /// revisit offers (intel 4,881 of them, aces 1,465), which the online closures leave out. On
-/// aces its revisit relations fall from 0.064 m to 0.051 m (the reference map's own floor, its
-/// scans registered against it from the reference poses: 0.046 m), relations between scans ten
-/// apart from 0.125 m to 0.107 m, all 0.0720 -> 0.0598 m; intel 0.0462 -> 0.0447 m. Needs
-/// loop_closure.enabled (the graph). With every partner instead of the nearest 8 (about four
-/// times the matches): aces 0.0586 m, intel 0.0445 m.
+/// aces its revisit relations fall from 0.064 m to 0.051 m, relations between scans ten apart
+/// from 0.125 m to 0.107 m (tsdslam-eval --by-kind), all 0.0720 -> 0.0598 m; intel 0.0462 ->
+/// 0.0447 m. Needs
+/// loop_closure.enabled (the graph). With every partner instead of the nearest 8 (`--config`
+/// with `refinement: {max_pairs_per_node: 1000}`, 2.2x the matches): aces 0.0591 m, intel
+/// 0.0443 m, for 0.8 s and 4.6 s.
 struct RefinementConfig {
   bool enabled = true;
   /// A node's partners: the nodes whose pose lies within this of its own ...
