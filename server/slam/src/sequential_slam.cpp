@@ -13,6 +13,9 @@ namespace tsdslam::slam {
 
 namespace {
 
+// Rays of a submap's virtual scan (over the full circle: 0.5 deg apart).
+constexpr int kSubmapRays = 720;
+
 Eigen::Matrix3d DiagonalInformation(double sigma_m, double sigma_rad) {
   return Eigen::Vector3d(1.0 / (sigma_m * sigma_m), 1.0 / (sigma_m * sigma_m), 1.0 / (sigma_rad * sigma_rad))
       .asDiagonal();
@@ -195,7 +198,7 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
   const LocalizerConfig& loc = config_.localizer;
   const std::vector<Eigen::Vector2d>& points = me.points;
   if (points.size() < 20) return false;
-  VirtualScan model = RenderClouds(clouds, T_map_guess, 720, loc.raycast.max_range_m);
+  VirtualScan model = RenderClouds(clouds, T_map_guess, kSubmapRays, loc.raycast.max_range_m);
   if (model.hitCount() < 20) return false;
 
   CorrelativeConfig cc = loc.correlative;
@@ -214,7 +217,7 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
     wide.coarse_step_rad = std::max(cc.coarse_step_rad, window_rad / lc.wide_steps);
     wide.fine_step_rad = std::max(cc.fine_step_rad, 0.25 * wide.coarse_step_rad);
     T_map_start = MatchCorrelative(points, model, T_map_guess, wide).T_map_sensor;
-    model = RenderClouds(clouds, T_map_start, 720, loc.raycast.max_range_m);
+    model = RenderClouds(clouds, T_map_start, kSubmapRays, loc.raycast.max_range_m);
     if (model.hitCount() < 20) return false;
     cc.window_translation_m = wide.coarse_step_m;
     cc.window_rotation_rad = wide.coarse_step_rad;
@@ -309,7 +312,8 @@ RefinementResult SequentialSlam::refine() {
   RefinementResult result;
   const RefinementConfig& rc = config_.refinement;
   const int n = graph_.nodeCount();
-  if (!config_.loop_closure.enabled || !rc.enabled || n < 2) return result;
+  if (!config_.loop_closure.enabled || !rc.enabled || n < 2 || refined_) return result;
+  refined_ = true;
   // Each robot's nodes in order, for the partners' submaps.
   std::vector<std::vector<int>> by_robot(robots_.size());
   std::vector<int> position(static_cast<size_t>(n));
@@ -329,8 +333,8 @@ RefinementResult SequentialSlam::refine() {
     const Pose2 T_map_node = graph_.pose(k);
     // At most max_points of the scan's points, evenly spread.
     points.clear();
-    const size_t count = me.points.size(), wanted = static_cast<size_t>(rc.max_points);
-    for (size_t q = 0; q < std::min(count, wanted); ++q) points.push_back(me.points[q * count / std::min(count, wanted)]);
+    const size_t count = me.points.size(), used = std::min(count, static_cast<size_t>(rc.max_points));
+    for (size_t q = 0; q < used; ++q) points.push_back(me.points[q * count / used]);
     partners.clear();
     for (int j = 0; j < k; ++j) {
       const double d = (graph_.pose(j).translation() - T_map_node.translation()).norm();
@@ -339,8 +343,8 @@ RefinementResult SequentialSlam::refine() {
     const size_t keep = std::min(partners.size(), static_cast<size_t>(rc.max_pairs_per_node));
     std::partial_sort(partners.begin(), partners.begin() + static_cast<std::ptrdiff_t>(keep), partners.end());
     partners.resize(keep);
-    for (const auto& [distance_m, j] : partners) {
-      (void)distance_m;
+    for (const auto& partner : partners) {
+      const int j = partner.second;
       const std::vector<int>& path = by_robot[static_cast<size_t>(nodes_[static_cast<size_t>(j)].robot)];
       const int at = position[static_cast<size_t>(j)];
       clouds.clear();
@@ -350,7 +354,7 @@ RefinementResult SequentialSlam::refine() {
         if (node != k) clouds.emplace_back(&nodes_[static_cast<size_t>(node)].cloud, graph_.pose(node));
       }
       ++result.pairs_tried;
-      const VirtualScan model = RenderClouds(clouds, T_map_node, 720, config_.localizer.raycast.max_range_m);
+      const VirtualScan model = RenderClouds(clouds, T_map_node, kSubmapRays, config_.localizer.raycast.max_range_m);
       if (model.hitCount() < 20) continue;
       const Registration reg = RegisterPointToLine(points, model, T_map_node, config_.localizer.registration);
       if (!reg.accepted || reg.inlier_ratio < rc.min_inlier_ratio || reg.rms_m > rc.max_rms_m) continue;

@@ -55,7 +55,8 @@ class SequentialSlam {
   Pose2 correctedPose(const ProcessResult& result) const;
 
   /// Final refinement (RefinementConfig) after the last scan, before finish(); afterwards
-  /// correctedPose() gives every scan's refined pose. Does nothing without loop closure.
+  /// correctedPose() gives every scan's refined pose. Does nothing without loop closure, and
+  /// when called again.
   RefinementResult refine();
   /// Brings the map in line with the final graph (a rebuild when corrections are pending).
   void finish();
@@ -107,6 +108,7 @@ class SequentialSlam {
   // moves this instead of rebuilding the map.
   Pose2 T_map_grid_ = Pose2::Identity();
   SequentialSlamStats stats_;
+  bool refined_ = false;
 };
 
 }  // namespace tsdslam::slam
