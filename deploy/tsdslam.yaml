@@ -177,6 +177,10 @@ loop_closure:
   max_window_translation_m: 3
   # cap of the search half-angle
   max_window_rotation_rad: 0.35
+  # a robot that failed to register this many scans since its last closure ...
+  lost_min_failed_registrations: 2
+  # ... may search up to this half-width (0: never beyond max_window_translation_m)
+  lost_max_window_translation_m: 4.5
   # a window wider than this many coarse steps is first searched at steps of this fraction of it (0: one level)
   wide_steps: 12
   # a match is accepted with at least this fraction of the scan matched ...

@@ -23,13 +23,20 @@ struct LogRun {
 
 /// Runs the default settings (loop closure on) over a log whose whole frame (the odometry and
 /// so the start pose) is moved by T_shift, which leaves every relation unchanged.
-LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loop_closure = true) {
+LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loop_closure = true,
+              const slam::LoopClosureConfig& loop_config = {}, size_t stride = 1) {
   const std::string dir = TSDSLAM_DATASETS_DIR;
   common::CarmenLog log = common::ReadCarmenLog(dir + "/" + name + ".clf");
+  if (stride > 1) {  // every stride-th scan: larger motion between scans
+    std::vector<slam::LaserScan> kept;
+    for (size_t k = 0; k < log.scans.size(); k += stride) kept.push_back(log.scans[k]);
+    log.scans = std::move(kept);
+  }
   for (auto& scan : log.scans) {
     if (scan.T_odom_sensor) scan.T_odom_sensor = T_shift * *scan.T_odom_sensor;
   }
   slam::SlamConfig config;
+  config.loop_closure = loop_config;
   config.loop_closure.enabled = loop_closure;
   slam::SequentialSlam slam_system(config);
   const int robot = slam_system.addRobot(log.scans.front().T_odom_sensor.value_or(slam::Pose2{}));
@@ -124,6 +131,23 @@ TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
     EXPECT_NEAR(run.errors.translation_mean_m, base.errors.translation_mean_m, 0.01);
     EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
   }
+}
+
+// ACES with every second scan (about 2 m between scans): tracking comes back to the start of the
+// first loop 3.5 m off, more than the closure window's cap of 3 m, and fails to register there;
+// a robot that failed to register twice since its last closure searches up to 4.5 m
+// (loop_closure.lost_max_window_translation_m). Measured: 0.1039 m over the relations whose
+// scans are kept, 0.58 m without the wider search.
+TEST(Accuracy, AcesEverySecondScanClosesItsFirstLoop) {
+  const LogRun run = RunLog("aces", {}, true, {}, 2);
+  slam::LoopClosureConfig narrow;
+  narrow.lost_max_window_translation_m = 0.0;
+  const LogRun without = RunLog("aces", {}, true, narrow, 2);
+  RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
+  RecordProperty("without_wider_search_m", std::to_string(without.errors.translation_mean_m));
+  EXPECT_GT(run.errors.relations_matched, 500);
+  EXPECT_LT(run.errors.translation_mean_m, 0.15);
+  EXPECT_GT(without.errors.translation_mean_m, 0.3);
 }
 
 // Two robots mapping one building at once (deploy/two-robots.sh does the same from the shell):

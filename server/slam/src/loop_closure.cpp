@@ -34,6 +34,8 @@ std::string LoopClosureConfig::validate() const {
     why << "edge sigmas must be positive and loop_robust_scale >= 0";
   else if (!(rebuild_min_correction_m >= 0.0 && rebuild_min_correction_rad >= 0.0))
     why << "rebuild thresholds must be >= 0";
+  else if (lost_min_failed_registrations < 1 || !(lost_max_window_translation_m >= 0.0))
+    why << "lost_min_failed_registrations must be >= 1 and lost_max_window_translation_m >= 0";
   return why.str();
 }
 

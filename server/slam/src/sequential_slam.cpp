@@ -79,6 +79,7 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   // start pose lies in the grid.
   if (!self.started) self.localizer.setPose(T_map_grid_.inverse() * self.T_map_sensor_start);
   result.localize = self.localizer.localize(grid_, scan);
+  if (!result.localize.seeded && !result.localize.registration.accepted) ++self.failed_since_closure;
   self.started = true;
   const bool loops = config_.loop_closure.enabled;
   if (loops && self.last_node >= 0) {
@@ -147,6 +148,7 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     if (tryCloseLoop(robot, node)) {
       result.loop_closed = true;
       self.last_closure_travel_m = self.travel_m;
+      self.failed_since_closure = 0;
       applyCorrections();
     }
   }
@@ -159,7 +161,11 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
   const Node& me = nodes_[static_cast<size_t>(node)];
   const Pose2 T_map_guess = graph_.pose(node);
   const double since_closure_m = self.travel_m - self.last_closure_travel_m;
-  const double window_m = std::min(lc.max_window_translation_m, lc.window_translation_m + lc.drift_translation_per_m * since_closure_m);
+  // A robot that fails to register where the map is (back on mapped ground, more drift than the
+  // cap) searches wider.
+  const bool lost = lc.lost_max_window_translation_m > 0.0 && self.failed_since_closure >= lc.lost_min_failed_registrations;
+  const double cap_m = lost ? std::max(lc.max_window_translation_m, lc.lost_max_window_translation_m) : lc.max_window_translation_m;
+  const double window_m = std::min(cap_m, lc.window_translation_m + lc.drift_translation_per_m * since_closure_m);
   const double window_rad = std::min(lc.max_window_rotation_rad, lc.window_rotation_rad + lc.drift_rotation_rad_per_m * since_closure_m);
 
   // The nearest eligible older node.

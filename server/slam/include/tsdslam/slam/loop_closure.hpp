@@ -59,6 +59,13 @@ struct LoopClosureConfig {
   double drift_rotation_rad_per_m = 0.004;
   double max_window_translation_m = 3.0;
   double max_window_rotation_rad = 0.35;
+  /// ... unless tracking failed to register at least lost_min_failed_registrations scans since
+  /// the robot's last closure: a robot coming back to mapped ground with more drift than the cap
+  /// (aces with every second scan: 3.5 m after its first loop) contradicts the map there and
+  /// fails to register; its window may then grow to lost_max_window_translation_m (0: never).
+  /// Full intel and aces never fail a registration, so they are unaffected.
+  int lost_min_failed_registrations = 2;
+  double lost_max_window_translation_m = 4.5;
   /// A window wider than this many coarse steps of the correlative search is searched first at
   /// steps of this fraction of it, then at the usual steps around the best pose (0: one level).
   int wide_steps = 12;

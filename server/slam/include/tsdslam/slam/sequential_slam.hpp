@@ -77,6 +77,7 @@ class SequentialSlam {
     double travel_m = 0.0;          // driven so far (over nodes)
     double last_attempt_travel_m = -1e9;
     double last_closure_travel_m = 0.0;
+    int failed_since_closure = 0;   // registrations judged failed since the last closure
     double last_rebuild_travel_m = 0.0;
   };
   struct Node {
