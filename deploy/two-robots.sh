@@ -23,7 +23,9 @@ half=$((total / 2))
 awk -v h="$half" '$1 == "FLASER" && ++n <= h' "$data/$name.clf" > "$dir/a.clf"
 # The reference pose of B's first scan (line half + 1 of the reference, comments skipped).
 read -r rx ry rqz rqw < <(grep -v '^#' "$data/$name.ref.tum" | sed -n "$((half + 1))p" | awk '{ print $2, $3, $7, $8 }')
-awk -v h="$half" '$1 == "FLASER" && ++n > h' "$data/$name.clf" | awk -v rx="$rx" -v ry="$ry" -v rqz="$rqz" -v rqw="$rqw" '
+# B is moved back in time by its first ipc_timestamp (field 3 + beams + 6) less A's.
+shift_s=$(awk -v h="$half" '$1 == "FLASER" { n++; t = $(3 + $2 + 6); if (n == 1) a = t; if (n == h + 1) { printf "%.6f\n", t - a; exit } }' "$data/$name.clf")
+awk -v h="$half" '$1 == "FLASER" && ++n > h' "$data/$name.clf" | awk -v rx="$rx" -v ry="$ry" -v rqz="$rqz" -v rqw="$rqw" -v shift="$shift_s" '
   function tf(k) { x = $k; y = $(k + 1); $k = sprintf("%.6f", tx + cos(dt) * x - sin(dt) * y);
                    $(k + 1) = sprintf("%.6f", ty + sin(dt) * x + cos(dt) * y); $(k + 2) = sprintf("%.6f", $(k + 2) + dt) }
   {
@@ -32,14 +34,11 @@ awk -v h="$half" '$1 == "FLASER" && ++n > h' "$data/$name.clf" | awk -v rx="$rx"
       # map <- odometry: the first odometry pose lands on the reference pose.
       rt = 2 * atan2(rqz, rqw); ox = $(k + 3); oy = $(k + 4); ot = $(k + 5); dt = rt - ot
       tx = rx - (cos(dt) * ox - sin(dt) * oy); ty = ry - (sin(dt) * ox + cos(dt) * oy)
-      shift = $s - first_a
     }
     tf(k); tf(k + 3)
     $s = sprintf("%.6f", $s - shift); $(s + 2) = sprintf("%.6f", $(s + 2) - shift)
     print
-  }' first_a="$(awk '{ print $(3 + $2 + 6); exit }' "$dir/a.clf")" > "$dir/b.clf"
-shift_s=$(awk -v a="$(awk '{ print $(3 + $2 + 6); exit }' "$dir/a.clf")" \
-              '$1 == "FLASER" { n++; if (n == h + 1) { print $(3 + $2 + 6) - a; exit } }' h="$half" "$data/$name.clf")
+  }' > "$dir/b.clf"
 "$bin/tsdslam-offline" --log "$dir/a.clf" --log "$dir/b.clf" --trajectory "$dir/run.tum" --quiet "$@"
 { grep -v '^#' "$dir/run.a.tum"; grep -v '^#' "$dir/run.b.tum" | awk -v s="$shift_s" '{ $1 = sprintf("%.6f", $1 + s); print }'; } |
   sort -n > "$dir/both.tum"

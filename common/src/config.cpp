@@ -50,6 +50,7 @@ std::vector<Field> Fields(slam::SlamConfig* c) {
   auto& r = l.registration;
   auto& k = l.correlative;
   auto& lc = c->loop_closure;
+  auto& rf = c->refinement;
   return {
       Bind("grid", "cell_size_m", &g.cell_size_m, "edge length of a TSD cell"),
       Bind("grid", "partition_cells", &g.partition_cells, "cells per partition side (power of two); partitions are allocated on first touch"),
@@ -154,16 +155,16 @@ std::vector<Field> Fields(slam::SlamConfig* c) {
       Bind("loop_closure", "rebuild_local_m", &lc.rebuild_local_m, "... and only scans taken within this of a robot (0: all); the map is rebuilt whole at the end"),
       Bind("loop_closure", "rebuild_every_m", &lc.rebuild_every_m, "... at most once per this much driving of a robot (a rebuild integrates every scan again)"),
       Bind("loop_closure", "rebuild_free_band_m", &lc.rebuild_free_band_m, "... and only the cells within this in front of each return (0: whole rays)"),
-      Bind("refinement", "enabled", &c->refinement.enabled, "after the last scan, match every pose against the poses near it and optimize the graph once more (needs loop_closure)"),
-      Bind("refinement", "radius_m", &c->refinement.radius_m, "a pose's partners lie within this of it ..."),
-      Bind("refinement", "max_pairs_per_node", &c->refinement.max_pairs_per_node, "... at most this many, the nearest"),
-      Bind("refinement", "submap_half_nodes", &c->refinement.submap_half_nodes, "a partner's submap: its scan and this many of its robot's scans on each side"),
-      Bind("refinement", "max_points", &c->refinement.max_points, "scan points per match at most, evenly subsampled"),
-      Bind("refinement", "min_inlier_ratio", &c->refinement.min_inlier_ratio, "a match is accepted with at least this fraction of the scan matched ..."),
-      Bind("refinement", "max_rms_m", &c->refinement.max_rms_m, "... and a point-to-line RMS of at most this"),
-      Bind("refinement", "sigma_translation_m", &c->refinement.sigma_translation_m, "uncertainty of a match edge"),
-      Bind("refinement", "sigma_rotation_rad", &c->refinement.sigma_rotation_rad, "... its heading"),
-      Bind("refinement", "robust_scale", &c->refinement.robust_scale, "Cauchy kernel scale of match edges in sigmas (0: plain least squares)"),
+      Bind("refinement", "enabled", &rf.enabled, "after the last scan, match every pose against the poses near it and optimize the graph once more (needs loop_closure)"),
+      Bind("refinement", "radius_m", &rf.radius_m, "a pose's partners lie within this of it ..."),
+      Bind("refinement", "max_pairs_per_node", &rf.max_pairs_per_node, "... at most this many, the nearest"),
+      Bind("refinement", "submap_half_nodes", &rf.submap_half_nodes, "a partner's submap: its scan and this many of its robot's scans on each side"),
+      Bind("refinement", "max_points", &rf.max_points, "scan points per match at most, evenly subsampled"),
+      Bind("refinement", "min_inlier_ratio", &rf.min_inlier_ratio, "a match is accepted with at least this fraction of the scan matched ..."),
+      Bind("refinement", "max_rms_m", &rf.max_rms_m, "... and a point-to-line RMS of at most this"),
+      Bind("refinement", "sigma_translation_m", &rf.sigma_translation_m, "uncertainty of a match edge"),
+      Bind("refinement", "sigma_rotation_rad", &rf.sigma_rotation_rad, "... its heading"),
+      Bind("refinement", "robust_scale", &rf.robust_scale, "Cauchy kernel scale of match edges in sigmas (0: plain least squares)"),
       Bind("occupancy", "min_weight", &c->occupancy.min_weight, "cells with less weight stay unknown in the exported grid"),
       Bind("footprint", "margin_m", &c->footprint.margin_m, "beams ending this close in front of another robot count as hitting it"),
       Bind("footprint", "robot_half_size_m", &c->robot_half_size_m, "half-size of each robot's square footprint"),

@@ -23,6 +23,12 @@ class StampIndex {
 
   /// Index of the pose nearest to stamp_s if it lies within max_gap_s, otherwise -1.
   long Nearest(double stamp_s, double max_gap_s) const {
+    const long rank = NearestRank(stamp_s, max_gap_s);
+    return rank < 0 ? -1 : static_cast<long>(order_[static_cast<size_t>(rank)].second);
+  }
+
+  /// The same pose's place in stamp order, or -1.
+  long NearestRank(double stamp_s, double max_gap_s) const {
     const auto after =
         std::lower_bound(order_.begin(), order_.end(), std::make_pair(stamp_s, size_t{0}));
     // Only the neighbours on either side of the insertion point can be nearest.
@@ -30,11 +36,11 @@ class StampIndex {
     double best_gap_s = std::numeric_limits<double>::infinity();
     if (after != order_.end()) {
       best_gap_s = after->first - stamp_s;
-      best = static_cast<long>(after->second);
+      best = after - order_.begin();
     }
     if (after != order_.begin() && stamp_s - std::prev(after)->first < best_gap_s) {
       best_gap_s = stamp_s - std::prev(after)->first;
-      best = static_cast<long>(std::prev(after)->second);
+      best = std::prev(after) - order_.begin();
     }
     return best_gap_s <= max_gap_s ? best : -1;
   }
@@ -126,19 +132,11 @@ RelationsByKind SplitRelationsByKind(const Trajectory& estimate, const std::vect
                                      double max_stamp_gap_s) {
   RelationsByKind kinds;
   const StampIndex index(estimate);
-  std::vector<double> stamps;
-  stamps.reserve(estimate.size());
-  for (const StampedPose& p : estimate) stamps.push_back(p.stamp_s);
-  std::sort(stamps.begin(), stamps.end());
-  auto rank = [&](long i) {
-    const double stamp = estimate[static_cast<size_t>(i)].stamp_s;
-    return std::lower_bound(stamps.begin(), stamps.end(), stamp) - stamps.begin();
-  };
   for (const Relation& relation : relations) {
-    const long i1 = index.Nearest(relation.stamp1_s, max_stamp_gap_s);
-    const long i2 = index.Nearest(relation.stamp2_s, max_stamp_gap_s);
-    if (i1 < 0 || i2 < 0) continue;
-    const auto gap = std::abs(rank(i2) - rank(i1));
+    const long r1 = index.NearestRank(relation.stamp1_s, max_stamp_gap_s);
+    const long r2 = index.NearestRank(relation.stamp2_s, max_stamp_gap_s);
+    if (r1 < 0 || r2 < 0) continue;
+    const long gap = std::abs(r2 - r1);
     (gap == 1 ? kinds.consecutive : gap == 10 ? kinds.ten_apart : kinds.revisits).push_back(relation);
   }
   return kinds;

@@ -64,8 +64,8 @@ LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loo
 const slam::Pose2 kShifts[] = {{0.003, -0.002, 0.002}, {-0.004, 0.005, -0.004}};
 
 // Measured: 0.0447 m, 0.57 deg (0.0462 m before the final refinement); 279 loops closed, 17 map
-// rebuilds during the run (71 before corrections that move the map around the robot rigidly
-// moved the grid's frame instead); 4,881 refinement matches.
+// rebuilds during the run (corrections that move the map around the robot rigidly move the
+// grid's frame instead); 4,881 refinement matches.
 TEST(Accuracy, Intel) {
   const LogRun run = RunLog("intel");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
@@ -134,7 +134,7 @@ TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
 }
 
 // ACES with every second scan (about 2 m between scans): tracking comes back to the start of the
-// first loop 3.5 m off, more than the closure window's cap of 3 m, and fails to register there;
+// first loop with more drift than the closure window's cap of 3 m and fails to register there;
 // a robot that failed to register twice since its last closure searches up to 4.5 m
 // (loop_closure.lost_max_window_translation_m). Measured: 0.1039 m over the relations whose
 // scans are kept, 0.58 m without the wider search.

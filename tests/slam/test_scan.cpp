@@ -73,5 +73,22 @@ TEST(SmoothRanges, ZeroWindowReturnsTheRanges) {
   EXPECT_EQ(SmoothRanges(scan, 0, 0.02), scan.ranges_m);
 }
 
+// SmoothedScan (one smoothing for integration, loop-closure nodes and matching) changes the
+// ranges only, as SmoothRanges does.
+TEST(SmoothedScan, RangesAsSmoothRangesEverythingElseKept) {
+  LaserScan scan = HalfCircleScan();
+  for (int i = 0; i < 180; ++i) scan.ranges_m[i] = 1.0f + 0.01f * static_cast<float>(i % 3);
+  scan.stamp_s = 12.5;
+  scan.T_odom_sensor = Pose2{1.0, 2.0, 0.3};
+  const LaserScan smoothed = SmoothedScan(scan, 3, 0.02);
+  EXPECT_EQ(smoothed.ranges_m, SmoothRanges(scan, 3, 0.02));
+  EXPECT_NE(smoothed.ranges_m, scan.ranges_m);
+  EXPECT_DOUBLE_EQ(smoothed.stamp_s, 12.5);
+  EXPECT_EQ(smoothed.geometry.beam_count, scan.geometry.beam_count);
+  ASSERT_TRUE(smoothed.T_odom_sensor.has_value());
+  EXPECT_DOUBLE_EQ(smoothed.T_odom_sensor->theta, 0.3);
+  EXPECT_EQ(SmoothedScan(scan, 0, 0.02).ranges_m, scan.ranges_m);
+}
+
 }  // namespace
 }  // namespace tsdslam::slam

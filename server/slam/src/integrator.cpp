@@ -305,10 +305,7 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
   IntegrationResult result;
   LaserScan smoothed;
   if (config.smoothing_half_window_beams > 0) {
-    smoothed.stamp_s = raw_scan.stamp_s;
-    smoothed.geometry = raw_scan.geometry;
-    smoothed.ranges_m = SmoothRanges(raw_scan, config.smoothing_half_window_beams,
-                                     config.smoothing_max_residual_m);
+    smoothed = SmoothedScan(raw_scan, config.smoothing_half_window_beams, config.smoothing_max_residual_m);
   }
   const LaserScan& scan = config.smoothing_half_window_beams > 0 ? smoothed : raw_scan;
   const ScanGeometry& g = scan.geometry;
@@ -321,7 +318,6 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
   // proven free space elsewhere.
   const double band = config.free_band_m;
   auto band_start = [&](double len) { return band > 0.0 ? std::max(0.0, len - reach_behind - band) : 0.0; };
-
 
   // Length walked along beam i: through the surface band for a return, the proven free space
   // otherwise, nothing for an invalid or excluded beam.

@@ -38,12 +38,7 @@ std::string LocalizerConfig::validate() const {
 }
 
 LaserScan SmoothedForMatching(const LaserScan& scan, const LocalizerConfig& config) {
-  if (config.smoothing_half_window_beams <= 0) return scan;
-  LaserScan smoothed;
-  smoothed.stamp_s = scan.stamp_s;
-  smoothed.geometry = scan.geometry;
-  smoothed.ranges_m = SmoothRanges(scan, config.smoothing_half_window_beams, config.smoothing_max_residual_m);
-  return smoothed;
+  return SmoothedScan(scan, config.smoothing_half_window_beams, config.smoothing_max_residual_m);
 }
 
 std::vector<Eigen::Vector2d> MatchPoints(const LaserScan& smoothed, const LocalizerConfig& config) {

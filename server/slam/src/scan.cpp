@@ -87,4 +87,10 @@ std::vector<float> SmoothRanges(const LaserScan& scan, int half_window_beams, do
   return out;
 }
 
+LaserScan SmoothedScan(const LaserScan& scan, int half_window_beams, double max_residual_m) {
+  LaserScan smoothed = scan;
+  if (half_window_beams > 0) smoothed.ranges_m = SmoothRanges(scan, half_window_beams, max_residual_m);
+  return smoothed;
+}
+
 }  // namespace tsdslam::slam

@@ -67,17 +67,17 @@ bool SequentialSlam::nearRobot(const Pose2& T_map_node, double radius_m) const {
 }
 
 int SequentialSlam::addRobot(const Pose2& T_map_sensor_start) {
-  robots_.emplace_back(Localizer(config_.localizer, T_map_sensor_start), T_map_sensor_start);
+  robots_.emplace_back(Localizer(config_.localizer, T_map_sensor_start));
   return static_cast<int>(robots_.size()) - 1;
 }
-
 
 ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   ProcessResult result;
   Robot& self = robots_[static_cast<size_t>(robot)];
   // A robot whose first scan comes after corrections moved the grid's frame starts where its
-  // start pose lies in the grid.
-  if (!self.started) self.localizer.setPose(T_map_grid_.inverse() * self.T_map_sensor_start);
+  // start pose lies in the grid (until then its localizer holds the start pose, in the map's
+  // frame: corrections move only started robots).
+  if (!self.started) self.localizer.setPose(T_map_grid_.inverse() * self.localizer.pose());
   result.localize = self.localizer.localize(grid_, scan);
   if (!result.localize.seeded && !result.localize.registration.accepted) ++self.failed_since_closure;
   self.started = true;
@@ -105,11 +105,8 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     return result;
   }
   // The scan as integration sees it, smoothed once: now and at every rebuild.
-  LaserScan integrated = scan;
   const IntegrationConfig& ci = config_.integration;
-  if (ci.smoothing_half_window_beams > 0) {
-    integrated.ranges_m = SmoothRanges(scan, ci.smoothing_half_window_beams, ci.smoothing_max_residual_m);
-  }
+  LaserScan integrated = SmoothedScan(scan, ci.smoothing_half_window_beams, ci.smoothing_max_residual_m);
   Integrate(grid_, integrated, result.localize.T_map_sensor, unsmoothed_integration_, excluded);
   self.localizer.markIntegrated(result.localize.T_map_sensor);
   result.integrated = true;
@@ -131,11 +128,17 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     graph_.addPrior(node, T_map_sensor, DiagonalInformation(1e-3, 1e-4));
   }
   {
-    // Smoothed once: the node's cloud (for submaps) and its points (for closing loops).
+    // Smoothed once: the node's cloud (for submaps) and its points (for closing loops); the
+    // integration's smoothing serves when it is the same (the defaults).
     const LocalizerConfig& loc = config_.localizer;
-    const LaserScan smoothed = SmoothedForMatching(scan, loc);
+    const bool same_smoothing = loc.smoothing_half_window_beams == ci.smoothing_half_window_beams &&
+                                loc.smoothing_max_residual_m == ci.smoothing_max_residual_m;
+    const LaserScan own = same_smoothing ? LaserScan{} : SmoothedForMatching(scan, loc);
+    const LaserScan& smoothed = same_smoothing ? integrated : own;
+    ScanCloud cloud = MakeScanCloud(smoothed, loc.match_max_range_m);
+    std::vector<Eigen::Vector2d> points = MatchPoints(smoothed, loc);
     nodes_.push_back({robot, self.travel_m, std::move(integrated), excluded ? *excluded : std::vector<uint8_t>{},
-                      MakeScanCloud(smoothed, loc.match_max_range_m), MatchPoints(smoothed, loc)});
+                      std::move(cloud), std::move(points)});
   }
   self.last_node = node;
   self.T_grid_last_node = T_grid_sensor;

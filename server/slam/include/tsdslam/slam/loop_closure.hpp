@@ -13,16 +13,17 @@
 // it yet. A correction that moves the map around the robots rigidly (the best 2D rigid fit of
 // the nearby nodes, from where they were integrated to where the graph now puts them, leaves
 // them within rebuild_min_correction_*) moves the grid's frame instead: tracking goes on in the
-// grid, the graph's poses are the grid's carried by that transform (intel: 17 rebuilds instead
-// of 71, same accuracy). Otherwise the map is rebuilt, locally during the run (the scans taken
+// grid, the graph's poses are the grid's carried by that transform (intel: 17 rebuilds, the
+// "loop closure:" line of tsdslam-offline). Otherwise the map is rebuilt, locally during the run (the scans taken
 // within rebuild_local_m of a robot, returns up to rebuild_max_range_m, only a band in front of
 // each return): tracking needs a consistent map around the robot; the whole map is rebuilt at
 // the end when a map is wanted (finish()). After the last scan, RefinementConfig adds dense
 // short matches between all nearby poses and optimizes once more.
 // Measured here (README has the commands): intel 0.0447 m / 0.57 deg (0.0605 m without loop
 // closure), 279 closures; aces 0.0598 m / 0.54 deg (1.60 m without: its 150 m first loop
-// returns metres off, hence the wide two-level search); csail-raw about 120 scans/s instead of
-// about 250 without loop closure, a fifth of it in rebuilds, a fifth in the refinement.
+// returns metres off, hence the wide two-level search); csail-raw about half as fast as without
+// loop closure, the difference mostly in rebuilds (`perf record` on the replay) and the
+// refinement (its line of tsdslam-offline: about 1 s).
 
 #include <string>
 #include <utility>
@@ -61,7 +62,7 @@ struct LoopClosureConfig {
   double max_window_rotation_rad = 0.35;
   /// ... unless tracking failed to register at least lost_min_failed_registrations scans since
   /// the robot's last closure: a robot coming back to mapped ground with more drift than the cap
-  /// (aces with every second scan: 3.5 m after its first loop) contradicts the map there and
+  /// (aces with every second scan, `ctest -R AcesEverySecondScan`) contradicts the map there and
   /// fails to register; its window may then grow to lost_max_window_translation_m (0: never).
   /// Full intel and aces never fail a registration, so they are unaffected.
   int lost_min_failed_registrations = 2;
@@ -124,8 +125,9 @@ struct RefinementConfig {
   int max_pairs_per_node = 8;
   /// A partner's submap: its scan and this many of its robot's nodes on each side.
   int submap_half_nodes = 2;
-  /// Scan points per match at most, evenly subsampled (csail-raw's 361: half the time, same
-  /// accuracy on intel and aces, whose 180 are all used).
+  /// Scan points per match at most, evenly subsampled: csail-raw's 361 beams take 0.8 - 0.9 s
+  /// instead of 1.3 - 1.6 s with `refinement: {max_points: 400}` (every point); intel and aces,
+  /// whose 180 are all used, are unaffected.
   int max_points = 180;
   /// Acceptance of a match.
   double min_inlier_ratio = 0.5;

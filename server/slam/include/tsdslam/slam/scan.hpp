@@ -58,4 +58,7 @@ std::vector<Eigen::Vector2d> ScanToPoints(const LaserScan& scan, double max_rang
 /// is 0).
 std::vector<float> SmoothRanges(const LaserScan& scan, int half_window_beams, double max_residual_m);
 
+/// The scan with its ranges smoothed by SmoothRanges (everything else as it is).
+LaserScan SmoothedScan(const LaserScan& scan, int half_window_beams, double max_residual_m);
+
 }  // namespace tsdslam::slam

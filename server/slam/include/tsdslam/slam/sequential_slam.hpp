@@ -68,9 +68,8 @@ class SequentialSlam {
 
  private:
   struct Robot {
-    Robot(Localizer l, const Pose2& start) : localizer(std::move(l)), T_map_sensor_start(start) {}
+    explicit Robot(Localizer l) : localizer(std::move(l)) {}
     Localizer localizer;
-    Pose2 T_map_sensor_start;       // given in the map's frame; tracking starts in the grid's
     bool started = false;
     int last_node = -1;
     Pose2 T_grid_last_node;         // the last node's pose in the grid's frame (tracking's)
