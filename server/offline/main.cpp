@@ -223,6 +223,8 @@ int main(int argc, char** argv) {
   const slam::SequentialSlamStats& stats = slam_system.stats();
   std::printf("loop closure: %d nodes, %d attempts, %d loops closed, %d map rebuilds\n", stats.nodes,
               stats.loop_attempts, stats.loops_closed, stats.map_rebuilds);
+  std::printf("time: localize %.2f s, integrate %.2f s, loop closure %.2f s, map rebuilds %.2f s, refinement %.2f s\n",
+              stats.localize_s, stats.integrate_s, stats.loop_closure_s, stats.rebuild_s, refine_secs);
   std::printf("refinement: %d of %d matches accepted, %.2f s%s\n", refined.pairs_matched, refined.pairs_tried,
               refine_secs, refined.solved ? "" : " (not applied)");
   std::printf("peak memory: %.1f MiB (map %.1f MiB in %zu partitions)\n", PeakMemoryMiB(),

@@ -63,9 +63,9 @@ LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loo
 // The frames of the shifted-frame tests (deploy/shifted-frames.sh uses the same and one more).
 const slam::Pose2 kShifts[] = {{0.003, -0.002, 0.002}, {-0.004, 0.005, -0.004}};
 
-// Measured: 0.0447 m, 0.57 deg (0.0462 m before the final refinement); 279 loops closed, 17 map
+// Measured: 0.0451 m, 0.57 deg (0.0462 m before the final refinement); 278 loops closed, 21 map
 // rebuilds during the run (corrections that move the map around the robot rigidly move the
-// grid's frame instead); 4,881 refinement matches.
+// grid's frame instead); 4,884 refinement matches.
 TEST(Accuracy, Intel) {
   const LogRun run = RunLog("intel");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
@@ -94,8 +94,8 @@ TEST(Accuracy, Aces) {
   EXPECT_LT(run.errors.translation_mean_m, run.errors_unrefined.translation_mean_m - 0.005);
 }
 
-// Tracking alone (tsdslam-offline --no-loop-closure, the server's settings). Measured: 0.0605 m,
-// 0.60 deg, no failed registration.
+// Tracking alone (tsdslam-offline --no-loop-closure, the server's settings). Measured: 0.0619 m,
+// 0.61 deg, no failed registration.
 TEST(Accuracy, IntelTrackingOnly) {
   const LogRun run = RunLog("intel", {}, false);
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
@@ -107,7 +107,7 @@ TEST(Accuracy, IntelTrackingOnly) {
 
 // The same log with its frame moved by a few millimetres and a fraction of a degree must score
 // about the same: the result must not hinge on where the map's cells happen to fall.
-// Measured: 0.0463 m and 0.0455 m (base 0.0447 m).
+// Measured: 0.0460 m and 0.0461 m (base 0.0451 m).
 TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
   const LogRun base = RunLog("intel");
   for (const slam::Pose2& shift : kShifts) {
@@ -153,9 +153,9 @@ TEST(Accuracy, AcesEverySecondScanClosesItsFirstLoop) {
 // Two robots mapping one building at once (deploy/two-robots.sh does the same from the shell):
 // the first half of intel's scans is robot A, the second half robot B, moved back in time so
 // that both drive at once and starting at its reference pose; one shared map, scored together,
-// relations between the two robots included. Measured: 0.0832 m (0.0899 m before the final
-// refinement; one robot: 0.0447 m; the script, whose logs pass through text at 6 decimals,
-// 0.0768 m / 0.0834 m, and 0.0841 m tracking alone). Not yet as good as one robot: a known
+// relations between the two robots included. Measured: 0.0737 m (0.0818 m before the final
+// refinement; one robot: 0.0451 m; the script, whose logs pass through text at 6 decimals,
+// 0.0731 m / 0.0789 m, and 0.0855 m tracking alone). Not yet as good as one robot: a known
 // gap, guarded here against getting worse.
 TEST(Accuracy, IntelAsTwoRobotsAtOnce) {
   const std::string dir = TSDSLAM_DATASETS_DIR;

@@ -113,6 +113,57 @@ TEST(Integrate, BandModeKeepsTheSurfaceAndSkipsTheFreeSpace) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Coverage: a pass reaches every cell in front of the surfaces, however many beams the scanner
+// has and however near the sensor some of them end (the rays skip the cells near the sensor that
+// coarser rays already cross).
+
+class EveryCellInFront : public ::testing::TestWithParam<int> {};
+
+TEST_P(EveryCellInFront, IsKnownFree) {
+  const int beams = GetParam();
+  sim::World world = sim::MakeBox(8.0, 8.0);
+  // Pillars and a wall stub near the sensor: some beams end within 0.2 - 1.5 m.
+  sim::AddWall(world, {4.6, 4.1}, {4.7, 4.2}, 0.1);
+  sim::AddWall(world, {5.2, 2.6}, {5.3, 2.7}, 0.1);
+  sim::AddWall(world, {4.25, 3.6}, {4.3, 3.65}, 0.05);
+  sim::AddWall(world, {2.5, 4.8}, {3.5, 4.8}, 0.1);
+  const Pose2 pose{4.013, 3.987, 0.31};
+  ScanGeometry g;
+  g.angle_min_rad = -135.0 * kDeg;
+  g.angle_increment_rad = 270.0 * kDeg / (beams - 1);
+  g.beam_count = beams;
+  g.range_max_m = 30.0;
+  const LaserScan scan = test::ExactScan(world, pose, test::ExactLidar(g));
+  IntegrationConfig config;
+  config.smoothing_half_window_beams = 0;
+  TsdGrid grid;
+  Integrate(grid, scan, pose, config);
+
+  // A cell whose centre lies between two returns, 15 cm or more nearer than both, is free.
+  const double margin_m = 0.15;
+  int expected = 0, known = 0;
+  const CellIndex lo = grid.cellOf({0.0, 0.0}), hi = grid.cellOf({8.0, 8.0});
+  for (int iy = lo.y; iy <= hi.y; ++iy) {
+    for (int ix = lo.x; ix <= hi.x; ++ix) {
+      const Eigen::Vector2d d = grid.cellCenter(ix, iy) - pose.translation();
+      const double dist = d.norm();
+      if (dist < 0.05) continue;
+      const double u = (WrapAngle(std::atan2(d.y(), d.x()) - pose.theta - g.angle_min_rad + M_PI) + M_PI) /
+                       g.angle_increment_rad;
+      const int i0 = static_cast<int>(std::floor(u));
+      if (i0 < 0 || i0 + 1 >= beams) continue;
+      if (dist > std::min(scan.ranges_m[i0], scan.ranges_m[i0 + 1]) - margin_m) continue;
+      ++expected;
+      if (grid.tsd(ix, iy) > 0.0f) ++known;
+    }
+  }
+  EXPECT_GT(expected, 20000);
+  EXPECT_EQ(known, expected) << (expected - known) << " cells in front of the surfaces were missed";
+}
+
+INSTANTIATE_TEST_SUITE_P(BeamCounts, EveryCellInFront, ::testing::Values(181, 361, 541, 1081, 2161));
+
+// ---------------------------------------------------------------------------------------------
 // 360-degree scans: every direction around the sensor is integrated, whatever the start angle.
 
 class FullCircleScan : public ::testing::TestWithParam<std::tuple<double, double>> {};

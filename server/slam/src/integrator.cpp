@@ -100,8 +100,12 @@ class PassIntegrator {
     float ray_rel = static_cast<float>(angle_map) - heading0_;
     ray_rel -= kTwoPi * std::floor(ray_rel / kTwoPi);
     const RayFrame ray{static_cast<float>(dx), static_cast<float>(dy), ray_rel};
+    const int shift = grid_.shift();
     while (true) {
-      updateCell(ix, iy, ray);
+      // A cell this pass has decided already (near the sensor most were: the rays crowd there)
+      // is skipped without the call.
+      const TsdGrid::Partition* p = ((ix >> shift) == cached_px_ && (iy >> shift) == cached_py_) ? cached_ : nullptr;
+      if (p == nullptr || p->stamp[static_cast<size_t>(grid_.localIndex(ix, iy))] != pass_) updateCell(ix, iy, ray);
       if (t_max_x < t_max_y) {
         if (t_max_x > length_cells) break;
         t_max_x += t_delta_x;
@@ -165,9 +169,14 @@ class PassIntegrator {
       cached_py_ = py;
       cached_ = grid_.partition(px, py);
     }
-    const TsdGrid::Partition* existing = cached_;
+    TsdGrid::Partition* existing = cached_;
     const int local = grid_.localIndex(ix, iy);
-    if (existing != nullptr && existing->stamp[local] == pass_) return;
+    if (existing != nullptr) {
+      if (existing->stamp[local] == pass_) return;
+      // Decided once per pass, whether updated or not (occluded, outside the field of view):
+      // the rays crowd near the sensor and cross the cells behind each surface many times.
+      existing->stamp[local] = pass_;
+    }
 
     const Eigen::Vector2d c = grid_.cellCenter(ix, iy) - origin_;
     const float cx = static_cast<float>(c.x()), cy = static_cast<float>(c.y());
@@ -240,13 +249,13 @@ class PassIntegrator {
       return;
     }
 
-    TsdGrid::Partition* p = const_cast<TsdGrid::Partition*>(existing);
+    TsdGrid::Partition* p = existing;
     if (p == nullptr) {
       p = &grid_.partitionForWrite(px, py);
       cached_ = p;
       ++partitions_allocated_;
+      p->stamp[local] = pass_;
     }
-    p->stamp[local] = pass_;
     float& tsd = p->tsd_m[local];
     float& w = p->weight[local];
     // Grazing observations are less certain: they weigh as their incidence.
@@ -294,7 +303,7 @@ class PassIntegrator {
   int partitions_allocated_ = 0;
   // Last partition looked up by updateCell (nullptr: not allocated yet).
   int cached_px_ = std::numeric_limits<int>::min(), cached_py_ = std::numeric_limits<int>::min();
-  const TsdGrid::Partition* cached_ = nullptr;
+  TsdGrid::Partition* cached_ = nullptr;
 };
 
 }  // namespace
@@ -330,12 +339,26 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
     }
   };
 
+  // The beams themselves crowd near the sensor (a 1081-beam scan's are a cell apart only at
+  // 5.7 m): beam i, with 2^k the largest power of two dividing it, starts where beams i - 2^k and
+  // i + 2^k are kSubRaySpacing cells apart, when both reach that far. By induction over k the
+  // cells it skips are crossed by those coarser beams (a cell crossing a line inside a wedge
+  // narrower than a cell crosses one of the wedge's sides), so the pass updates the same cells.
+  auto beam_start = [&](int i) -> double {
+    if (band > 0.0 || i <= 0) return 0.0;
+    const int k = i & -i;
+    if (i + k > n - 1) return 0.0;
+    const double start = kSubRaySpacing * cell / (2.0 * k * std::abs(g.angle_increment_rad)) - 2.0 * cell;
+    if (start <= 0.0 || walk_length(i - k) < start + 2.0 * cell || walk_length(i + k) < start + 2.0 * cell) return 0.0;
+    return start;
+  };
+
   for (int i = 0; i < n; ++i) {
     const double len_i = walk_length(i);
     if (len_i <= 0.0) continue;
     ++result.beams_used;
     const double angle_i = T_map_sensor.theta + g.angleOf(i);
-    pass.walkRay(angle_i, len_i, band_start(len_i));
+    pass.walkRay(angle_i, len_i, std::max(band_start(len_i), beam_start(i)));
     // Sub-rays towards the next beam so that no cell between two beams is skipped where the
     // beams are farther apart than a cell (the projective update then assigns each such cell
     // to its nearest beam).

@@ -1,6 +1,7 @@
 #include "tsdslam/slam/sequential_slam.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
@@ -45,6 +46,24 @@ Pose2 FitRigid(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
   return Pose2{t.x(), t.y(), theta};
 }
 
+// Adds the time from its construction to stop() or its destruction to a counter.
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(double* seconds) : seconds_(seconds), start_(std::chrono::steady_clock::now()) {}
+  ~ScopedTimer() { stop(); }
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+  void stop() {
+    if (seconds_ == nullptr) return;
+    *seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    seconds_ = nullptr;
+  }
+
+ private:
+  double* seconds_;
+  std::chrono::steady_clock::time_point start_;
+};
+
 IntegrationConfig WithoutSmoothing(IntegrationConfig config) {
   config.smoothing_half_window_beams = 0;
   return config;
@@ -78,7 +97,10 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   // start pose lies in the grid (until then its localizer holds the start pose, in the map's
   // frame: corrections move only started robots).
   if (!self.started) self.localizer.setPose(T_map_grid_.inverse() * self.localizer.pose());
-  result.localize = self.localizer.localize(grid_, scan);
+  {
+    ScopedTimer timer(&stats_.localize_s);
+    result.localize = self.localizer.localize(grid_, scan);
+  }
   if (!result.localize.seeded && !result.localize.registration.accepted) ++self.failed_since_closure;
   self.started = true;
   const bool loops = config_.loop_closure.enabled;
@@ -98,6 +120,7 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     result.beams_on_robots = MarkBeamsOnRobots(scan, result.localize.T_map_sensor, others, config_.footprint, &excluded_);
     excluded = &excluded_;
   }
+  ScopedTimer integrate_timer(&stats_.integrate_s);
   if (!loops) {
     Integrate(grid_, scan, result.localize.T_map_sensor, config_.integration, excluded);
     self.localizer.markIntegrated(result.localize.T_map_sensor);
@@ -145,13 +168,16 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   result.anchor_node = node;
   result.T_node_sensor = Pose2::Identity();
   ++stats_.nodes;
+  integrate_timer.stop();
 
   if (self.travel_m - self.last_attempt_travel_m >= lc.attempt_every_m) {
     self.last_attempt_travel_m = self.travel_m;
+    ScopedTimer timer(&stats_.loop_closure_s);
     if (tryCloseLoop(robot, node)) {
       result.loop_closed = true;
       self.last_closure_travel_m = self.travel_m;
       self.failed_since_closure = 0;
+      timer.stop();
       applyCorrections();
     }
   }
@@ -296,6 +322,7 @@ void SequentialSlam::applyCorrections() {
 }
 
 void SequentialSlam::rebuildMap(bool full) {
+  ScopedTimer timer(&stats_.rebuild_s);
   const LoopClosureConfig& lc = config_.loop_closure;
   IntegrationConfig integration = unsmoothed_integration_;  // the nodes keep their scans smoothed
   if (!full) integration.free_band_m = lc.rebuild_free_band_m;

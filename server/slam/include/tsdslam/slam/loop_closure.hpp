@@ -13,17 +13,17 @@
 // it yet. A correction that moves the map around the robots rigidly (the best 2D rigid fit of
 // the nearby nodes, from where they were integrated to where the graph now puts them, leaves
 // them within rebuild_min_correction_*) moves the grid's frame instead: tracking goes on in the
-// grid, the graph's poses are the grid's carried by that transform (intel: 17 rebuilds, the
+// grid, the graph's poses are the grid's carried by that transform (intel: 21 rebuilds, the
 // "loop closure:" line of tsdslam-offline). Otherwise the map is rebuilt, locally during the run (the scans taken
 // within rebuild_local_m of a robot, returns up to rebuild_max_range_m, only a band in front of
 // each return): tracking needs a consistent map around the robot; the whole map is rebuilt at
 // the end when a map is wanted (finish()). After the last scan, RefinementConfig adds dense
 // short matches between all nearby poses and optimizes once more.
-// Measured here (README has the commands): intel 0.0447 m / 0.57 deg (0.0605 m without loop
-// closure), 279 closures; aces 0.0598 m / 0.54 deg (1.60 m without: its 150 m first loop
-// returns metres off, hence the wide two-level search); csail-raw about half as fast as without
-// loop closure, the difference mostly in rebuilds (`perf record` on the replay) and the
-// refinement (its line of tsdslam-offline: about 1 s).
+// Measured here (README has the commands): intel 0.0451 m / 0.57 deg (0.0619 m without loop
+// closure), 278 closures; aces 0.0598 m / 0.54 deg (1.60 m without: its 150 m first loop
+// returns metres off, hence the wide two-level search); csail-raw about 60 % as fast as without
+// loop closure, the difference mostly in rebuilds and the refinement (the "time:" line of
+// tsdslam-offline).
 
 #include <string>
 #include <utility>
@@ -110,10 +110,10 @@ struct LoopClosureConfig {
 /// heading), and every accepted match becomes a robust edge of the pose graph, which is then
 /// optimized once more. Loop closure during the run keeps tracking on a consistent map with a
 /// few wide searches; this adds the dense web of short, well-overlapping matches that a
-/// revisit offers (intel 4,881 of them, aces 1,465), which the online closures leave out. On
+/// revisit offers (intel 4,884 of them, aces 1,465), which the online closures leave out. On
 /// aces its revisit relations fall from 0.064 m to 0.051 m, relations between scans ten apart
 /// from 0.125 m to 0.107 m (tsdslam-eval --by-kind), all 0.0720 -> 0.0598 m; intel 0.0462 ->
-/// 0.0447 m. Needs
+/// 0.0451 m. Needs
 /// loop_closure.enabled (the graph). With every partner instead of the nearest 8 (`--config`
 /// with `refinement: {max_pairs_per_node: 1000}`, 2.2x the matches): aces 0.0591 m, intel
 /// 0.0443 m, for 0.8 s and 4.6 s.

@@ -87,6 +87,9 @@ class TsdGrid {
     if (ix < 0 || iy < 0 || ix >= width_p_ || iy >= height_p_) return nullptr;
     return index_[static_cast<size_t>(iy) * width_p_ + ix];
   }
+  Partition* partition(int px, int py) {
+    return const_cast<Partition*>(static_cast<const TsdGrid&>(*this).partition(px, py));
+  }
   /// The partition, allocating it (and growing the index) when needed.
   Partition& partitionForWrite(int px, int py);
 
