@@ -2,6 +2,7 @@
 // relations metric of the datasets' README. These figures are the project's regression guard.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -23,14 +24,26 @@ struct LogRun {
 
 /// Runs the default settings (loop closure on) over a log whose whole frame (the odometry and
 /// so the start pose) is moved by T_shift, which leaves every relation unchanged.
+/// With `reversed` the scans run last to first with mirrored stamps (deploy/reversed.sh): the
+/// robot drives backwards, its laser looking where it came from.
 LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loop_closure = true,
-              const slam::LoopClosureConfig& loop_config = {}, size_t stride = 1) {
+              const slam::LoopClosureConfig& loop_config = {}, size_t stride = 1, bool reversed = false) {
   const std::string dir = TSDSLAM_DATASETS_DIR;
   common::CarmenLog log = common::ReadCarmenLog(dir + "/" + name + ".clf");
   if (stride > 1) {  // every stride-th scan: larger motion between scans
     std::vector<slam::LaserScan> kept;
     for (size_t k = 0; k < log.scans.size(); k += stride) kept.push_back(log.scans[k]);
     log.scans = std::move(kept);
+  }
+  std::vector<common::Relation> relations = common::ReadRelations(dir + "/" + name + ".rel");
+  if (reversed) {
+    const double mirror_s = log.scans.front().stamp_s + log.scans.back().stamp_s;
+    std::reverse(log.scans.begin(), log.scans.end());
+    for (auto& scan : log.scans) scan.stamp_s = mirror_s - scan.stamp_s;
+    for (auto& relation : relations) {
+      relation.stamp1_s = mirror_s - relation.stamp1_s;
+      relation.stamp2_s = mirror_s - relation.stamp2_s;
+    }
   }
   for (auto& scan : log.scans) {
     if (scan.T_odom_sensor) scan.T_odom_sensor = T_shift * *scan.T_odom_sensor;
@@ -50,7 +63,6 @@ LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loo
     trajectory.push_back({scan.stamp_s, result.localize.T_map_sensor});
   }
   run.stats = slam_system.stats();  // before the final rebuild
-  const std::vector<common::Relation> relations = common::ReadRelations(dir + "/" + name + ".rel");
   for (size_t k = 0; k < results.size(); ++k) trajectory[k].pose = slam_system.correctedPose(results[k]);
   run.errors_unrefined = common::EvaluateRelations(trajectory, relations);
   run.refinement = slam_system.refine();
@@ -148,6 +160,23 @@ TEST(Accuracy, AcesEverySecondScanClosesItsFirstLoop) {
   EXPECT_GT(run.errors.relations_matched, 500);
   EXPECT_LT(run.errors.translation_mean_m, 0.15);
   EXPECT_GT(without.errors.translation_mean_m, 0.3);
+}
+
+// A robot driving backwards: its laser looks where it came from, so each scan sees what the
+// map saw from nearer, and new ground comes into view only as the robot turns. Measured: intel
+// 0.1087 m (forwards 0.0451 m; its corridors come out bowed), aces 0.0752 m (forwards 0.0598 m).
+// A known gap (README), guarded here against getting worse.
+TEST(Accuracy, LogsDrivenBackwards) {
+  const LogRun intel = RunLog("intel", {}, true, {}, 1, true);
+  const LogRun aces = RunLog("aces", {}, true, {}, 1, true);
+  RecordProperty("intel_translation_mean_m", std::to_string(intel.errors.translation_mean_m));
+  RecordProperty("aces_translation_mean_m", std::to_string(aces.errors.translation_mean_m));
+  EXPECT_EQ(intel.errors.relations_matched, intel.errors.relations_total);
+  EXPECT_EQ(aces.errors.relations_matched, aces.errors.relations_total);
+  EXPECT_LT(intel.errors.translation_mean_m, 0.14);
+  EXPECT_LT(aces.errors.translation_mean_m, 0.10);
+  EXPECT_LT(intel.errors.rotation_mean_deg, 1.0);
+  EXPECT_LT(aces.errors.rotation_mean_deg, 1.0);
 }
 
 // Two robots mapping one building at once (deploy/two-robots.sh does the same from the shell):
