@@ -343,7 +343,9 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
   // 5.7 m): beam i, with 2^k the largest power of two dividing it, starts where beams i - 2^k and
   // i + 2^k are kSubRaySpacing cells apart, when both reach that far. By induction over k the
   // cells it skips are crossed by those coarser beams (a cell crossing a line inside a wedge
-  // narrower than a cell crosses one of the wedge's sides), so the pass updates the same cells.
+  // narrower than a cell crosses one of the wedge's sides), so the pass updates the same cells
+  // (a cell's bearing is worked out from the ray that reaches it first: the values can differ in
+  // their last digits).
   auto beam_start = [&](int i) -> double {
     if (band > 0.0 || i <= 0) return 0.0;
     const int k = i & -i;

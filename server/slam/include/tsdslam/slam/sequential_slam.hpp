@@ -39,8 +39,9 @@ struct SequentialSlamStats {
   int loop_attempts = 0;
   int loops_closed = 0;
   int map_rebuilds = 0;
-  // Where the time went (steady clock, seconds): tracking, integrating new scans, searching for
-  // and closing loops (with the graph optimizations), rebuilding the map after corrections.
+  // Where the time went (steady clock, seconds): tracking, integrating new scans (and making
+  // their graph nodes), searching for and closing loops (with the graph optimizations),
+  // rebuilding the map after corrections (and at finish()).
   double localize_s = 0.0;
   double integrate_s = 0.0;
   double loop_closure_s = 0.0;

@@ -87,6 +87,7 @@ class TsdGrid {
     if (ix < 0 || iy < 0 || ix >= width_p_ || iy >= height_p_) return nullptr;
     return index_[static_cast<size_t>(iy) * width_p_ + ix];
   }
+  /// ... writable (the integrator marks the cells it has decided), still nullptr when absent.
   Partition* partition(int px, int py) {
     return const_cast<Partition*>(static_cast<const TsdGrid&>(*this).partition(px, py));
   }
