@@ -23,9 +23,10 @@ awk -v s="$sum_s" '$1 == "FLASER" { k = 3 + $2 + 6; $k = sprintf("%.6f", s - $k)
   END { for (i = n - 1; i >= 0; i--) print line[i] }' "$data/$name.clf" > "$dir/reversed.clf"
 awk -v s="$sum_s" 'NF >= 8 && $1 !~ /^#/ { $1 = sprintf("%.6f", s - $1); $2 = sprintf("%.6f", s - $2); print }' \
   "$data/$name.rel" > "$dir/reversed.rel"
-extra=()
-for a in "$@"; do [ "$a" = --by-kind ] && extra+=(--by-kind); done
-args=()
-for a in "$@"; do [ "$a" != --by-kind ] && args+=("$a"); done
-"$bin/tsdslam-offline" --log "$dir/reversed.clf" --trajectory "$dir/reversed.tum" --quiet ${args[@]+"${args[@]}"}
-"$bin/tsdslam-eval" "$dir/reversed.tum" "$dir/reversed.rel" ${extra[@]+"${extra[@]}"}
+# --by-kind goes to tsdslam-eval, everything else to tsdslam-offline.
+offline_args=() eval_args=()
+for a in "$@"; do
+  if [ "$a" = --by-kind ]; then eval_args+=("$a"); else offline_args+=("$a"); fi
+done
+"$bin/tsdslam-offline" --log "$dir/reversed.clf" --trajectory "$dir/reversed.tum" --quiet ${offline_args[@]+"${offline_args[@]}"}
+"$bin/tsdslam-eval" "$dir/reversed.tum" "$dir/reversed.rel" ${eval_args[@]+"${eval_args[@]}"}
