@@ -1,5 +1,9 @@
 #include "tsdslam/common/evaluation.hpp"
 
+#include "tsdslam/slam/localizer.hpp"
+#include "tsdslam/slam/loop_closure.hpp"
+#include "tsdslam/slam/registration.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <iterator>
@@ -166,6 +170,53 @@ AteResult AbsoluteTrajectoryError(const Trajectory& estimate, const Trajectory& 
   }
   result.mean_m = sum_m / result.matched;
   result.rmse_m = std::sqrt(sum_squares_m2 / result.matched);
+  return result;
+}
+
+ScanConsistency EvaluateScanConsistency(const std::vector<slam::LaserScan>& scans, const Trajectory& trajectory,
+                                        double max_stamp_gap_s) {
+  // The matcher of tracking (its smoothing, points and ICP), with a loose prior: the scans, not
+  // the trajectory, decide where the scan goes.
+  const slam::LocalizerConfig localizer;
+  slam::RegistrationConfig registration = localizer.registration;
+  registration.prior_sigma_translation_m = 1.0;
+  registration.prior_sigma_rotation_rad = 0.5;
+  constexpr int kModelRays = 720;
+  const StampIndex index(trajectory);
+  ScanConsistency result;
+  std::vector<double> moves_m;
+  double sum_m = 0.0, sum_deg = 0.0;
+  slam::ScanCloud previous_cloud;
+  long previous = -1;
+  for (const slam::LaserScan& scan : scans) {
+    const long at = index.Nearest(scan.stamp_s, max_stamp_gap_s);
+    const slam::LaserScan smoothed = slam::SmoothedForMatching(scan, localizer);
+    if (at >= 0 && previous >= 0) {
+      ++result.pairs;
+      const slam::Pose2& T_map_previous = trajectory[static_cast<size_t>(previous)].pose;
+      const slam::Pose2& T_map_sensor = trajectory[static_cast<size_t>(at)].pose;
+      const slam::VirtualScan model =
+          slam::RenderClouds({{&previous_cloud, T_map_previous}}, T_map_sensor, kModelRays, localizer.raycast.max_range_m);
+      const slam::Registration reg =
+          slam::RegisterPointToLine(slam::MatchPoints(smoothed, localizer), model, T_map_sensor, registration);
+      if (reg.accepted) {
+        const slam::Pose2 move = slam::Between(T_map_sensor, reg.T_map_sensor);
+        const double move_m = std::hypot(move.x, move.y);
+        moves_m.push_back(move_m);
+        sum_m += move_m;
+        sum_deg += std::abs(move.theta) * kRadToDeg;
+      }
+    }
+    previous_cloud = slam::MakeScanCloud(smoothed, localizer.match_max_range_m);
+    previous = at;
+  }
+  result.registered = static_cast<int>(moves_m.size());
+  if (!moves_m.empty()) {
+    result.mean_m = sum_m / static_cast<double>(moves_m.size());
+    result.mean_deg = sum_deg / static_cast<double>(moves_m.size());
+    std::nth_element(moves_m.begin(), moves_m.begin() + static_cast<std::ptrdiff_t>(moves_m.size() / 2), moves_m.end());
+    result.median_m = moves_m[moves_m.size() / 2];
+  }
   return result;
 }
 

@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include "tsdslam/common/carmen_log.hpp"
 #include "tsdslam/common/evaluation.hpp"
 #include "tsdslam/common/trajectory_io.hpp"
 
@@ -24,6 +25,7 @@ struct EvalConfig {
   std::string relations_path;
   std::string reference_path;  // empty: no ATE
   std::string json_path;       // empty: no JSON
+  std::string scans_path;      // empty: no scan consistency
   bool align_se2 = false;
   bool by_kind = false;
   double max_stamp_gap_s = 0.05;
@@ -34,6 +36,7 @@ struct EvalReport {
   // With --by-kind: consecutive, ten apart, revisits.
   std::optional<std::array<tsdslam::common::RelationErrors, 3>> kinds;
   std::optional<tsdslam::common::AteResult> ate;
+  std::optional<tsdslam::common::ScanConsistency> consistency;
   bool ate_aligned = false;
   bool has_relations = true;
 };
@@ -71,6 +74,11 @@ std::string SummaryText(const EvalReport& report) {
                    report.ate_aligned ? "aligned" : "unaligned", report.ate->rmse_m,
                    report.ate->mean_m, report.ate->max_m, report.ate->matched);
   }
+  if (report.consistency) {
+    const tsdslam::common::ScanConsistency& c = *report.consistency;
+    text += Format("scan consistency: %d of %d consecutive pairs registered, move %.4f m mean (median %.4f), %.3f deg\n",
+                   c.registered, c.pairs, c.mean_m, c.median_m, c.mean_deg);
+  }
   return text;
 }
 
@@ -94,6 +102,16 @@ std::string SummaryJson(const EvalReport& report, double max_stamp_gap_s) {
     json += Format("    \"rmse_m\": %.9g,\n", report.ate->rmse_m);
     json += Format("    \"mean_m\": %.9g,\n", report.ate->mean_m);
     json += Format("    \"max_m\": %.9g\n", report.ate->max_m);
+    json += "  }";
+  }
+  if (report.consistency) {
+    const tsdslam::common::ScanConsistency& c = *report.consistency;
+    json += ",\n  \"scan_consistency\": {\n";
+    json += Format("    \"pairs\": %d,\n", c.pairs);
+    json += Format("    \"registered\": %d,\n", c.registered);
+    json += Format("    \"mean_m\": %.9g,\n", c.mean_m);
+    json += Format("    \"median_m\": %.9g,\n", c.median_m);
+    json += Format("    \"mean_deg\": %.9g\n", c.mean_deg);
     json += "  }";
   }
   json += "\n}\n";
@@ -123,6 +141,10 @@ EvalReport Evaluate(const EvalConfig& config) {
                                                  config.max_stamp_gap_s);
     report.ate_aligned = config.align_se2;
   }
+  if (!config.scans_path.empty()) {
+    const common::CarmenLog log = common::ReadCarmenLog(config.scans_path);
+    report.consistency = common::EvaluateScanConsistency(log.scans, estimate, config.max_stamp_gap_s);
+  }
   return report;
 }
 
@@ -148,6 +170,11 @@ int main(int argc, char** argv) {
   app.add_flag("--by-kind", config.by_kind,
                "Also score the three kinds of relations apart: consecutive scans, scans ten apart, "
                "revisits (told apart by the poses between the two stamps: 1, 10, other)");
+  app.add_option("--scans", config.scans_path,
+                 "CARMEN log of the trajectory's scans: also report how far each scan moves when registered "
+                 "(ICP, from its pose) against the scan before it at that one's pose (run on a reference: "
+                 "the error the reference itself carries)")
+      ->check(CLI::ExistingFile);
   app.add_option("--max-stamp-gap", config.max_stamp_gap_s,
                  "Largest stamp difference (s) at which poses are matched")
       ->check(CLI::NonNegativeNumber)
@@ -158,8 +185,8 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : kExitBadInput;
   }
-  if (config.relations_path.empty() && config.reference_path.empty()) {
-    std::cerr << "tsdslam-eval: give RELATIONS, --reference, or both (see --help)\n";
+  if (config.relations_path.empty() && config.reference_path.empty() && config.scans_path.empty()) {
+    std::cerr << "tsdslam-eval: give RELATIONS, --reference or --scans (see --help)\n";
     return kExitBadInput;
   }
 

@@ -20,6 +20,8 @@ struct LogRun {
   slam::RefinementResult refinement;
   int failed = 0;
   slam::SequentialSlamStats stats;
+  common::Trajectory trajectory;        // the final poses, one per scan
+  std::vector<slam::LaserScan> scans;   // as they were fed
 };
 
 /// Runs the default settings (loop closure on) over a log whose whole frame (the odometry and
@@ -69,6 +71,8 @@ LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loo
   slam_system.finish();
   for (size_t k = 0; k < results.size(); ++k) trajectory[k].pose = slam_system.correctedPose(results[k]);
   run.errors = common::EvaluateRelations(trajectory, relations);
+  run.trajectory = std::move(trajectory);
+  run.scans = std::move(log.scans);
   return run;
 }
 
@@ -90,6 +94,29 @@ TEST(Accuracy, Intel) {
   EXPECT_LE(run.stats.map_rebuilds, 30);
   EXPECT_GE(run.refinement.pairs_matched, 3000);
   EXPECT_LT(run.errors.translation_mean_m, run.errors_unrefined.translation_mean_m);
+}
+
+// The relations come from the reference (the published corrected poses), which the scans do not
+// quite agree with: registered against the scan before it at the reference's poses, a scan moves
+// 0.0296 m on average (intel; aces 0.0493 m), about the consecutive relations' error (intel
+// 0.0285 m). At the poses tsdslam puts them the scans agree better (0.0119 m): the reference
+// carries much of that error. `build/bin/tsdslam-eval T.tum --scans ../shared/datasets/intel.clf`
+TEST(Accuracy, IntelScansAgreeWithTheTrajectoryMoreThanWithTheReference) {
+  const LogRun run = RunLog("intel");
+  const common::Trajectory reference = common::ReadTum(std::string(TSDSLAM_DATASETS_DIR) + "/intel.ref.tum");
+  const common::ScanConsistency of_reference = common::EvaluateScanConsistency(run.scans, reference);
+  const common::ScanConsistency of_run = common::EvaluateScanConsistency(run.scans, run.trajectory);
+  RecordProperty("reference_mean_m", std::to_string(of_reference.mean_m));
+  RecordProperty("run_mean_m", std::to_string(of_run.mean_m));
+  EXPECT_GE(of_reference.registered, 900);
+  EXPECT_GE(of_run.registered, 900);
+  EXPECT_GT(of_reference.mean_m, 0.02);
+  EXPECT_LT(of_reference.mean_m, 0.04);
+  EXPECT_LT(of_run.mean_m, 0.6 * of_reference.mean_m);
+  // A trajectory with every other pose moved 0.1 m sideways: its scans move back by about that.
+  common::Trajectory jittered = reference;
+  for (size_t k = 1; k < jittered.size(); k += 2) jittered[k].pose = jittered[k].pose * slam::Pose2{0.0, 0.1, 0.0};
+  EXPECT_GT(common::EvaluateScanConsistency(run.scans, jittered).mean_m, 0.08);
 }
 
 // ACES: long corridors seen end-on, a 150 m first loop. Measured: 0.0598 m, 0.54 deg (0.0720 m,

@@ -97,11 +97,13 @@ VirtualScan RenderClouds(const std::vector<std::pair<const ScanCloud*, Pose2>>& 
   model.geometry.angle_min_rad = -M_PI;
   model.geometry.range_max_m = max_range_m;
   model.hits.assign(static_cast<size_t>(rays), RayHit{});
-  for (const auto& [cloud, T_map_sensor] : clouds) {
-    const Pose2 T_view_sensor = Between(T_map_view, T_map_sensor);
+  // The nearest point per ray (z-buffer), as (cloud, point); hits are filled in at the end.
+  std::vector<std::pair<int, int>> nearest(static_cast<size_t>(rays), {-1, -1});
+  for (size_t c = 0; c < clouds.size(); ++c) {
+    const ScanCloud* cloud = clouds[c].first;
+    const Pose2 T_view_sensor = Between(T_map_view, clouds[c].second);
     const Eigen::Matrix2d R = T_view_sensor.rotation();
     const Eigen::Vector2d t = T_view_sensor.translation();
-    const Eigen::Matrix2d R_map = T_map_sensor.rotation();
     for (size_t k = 0; k < cloud->points_sensor.size(); ++k) {
       const Eigen::Vector2d q = R * cloud->points_sensor[k] + t;  // in the view frame
       const Eigen::Vector2d nq = R * cloud->normals_sensor[k];
@@ -112,9 +114,18 @@ VirtualScan RenderClouds(const std::vector<std::pair<const ScanCloud*, Pose2>>& 
       if (hit.hit && hit.range_m <= range) continue;
       hit.hit = true;
       hit.range_m = range;
-      hit.point_map = T_map_sensor * cloud->points_sensor[k];
-      hit.normal_map = R_map * cloud->normals_sensor[k];
+      nearest[static_cast<size_t>(j)] = {static_cast<int>(c), static_cast<int>(k)};
     }
+  }
+  std::vector<Eigen::Matrix2d> R_map(clouds.size());
+  for (size_t c = 0; c < clouds.size(); ++c) R_map[c] = clouds[c].second.rotation();
+  for (size_t j = 0; j < model.hits.size(); ++j) {
+    const auto [c, k] = nearest[j];
+    if (c < 0) continue;
+    const ScanCloud& cloud = *clouds[static_cast<size_t>(c)].first;
+    const Eigen::Matrix2d& R = R_map[static_cast<size_t>(c)];
+    model.hits[j].point_map = clouds[static_cast<size_t>(c)].second * cloud.points_sensor[static_cast<size_t>(k)];
+    model.hits[j].normal_map = R * cloud.normals_sensor[static_cast<size_t>(k)];
   }
   return model;
 }

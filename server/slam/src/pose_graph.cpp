@@ -3,6 +3,7 @@
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace tsdslam::slam {
@@ -50,15 +51,56 @@ PoseGraphOptimizeResult PoseGraph::optimize(const PoseGraphOptimizeConfig& confi
     return chi2;
   };
   result.initial_chi2 = total_chi2();
-  std::vector<Eigen::Triplet<double>> triplets;
+  // The pattern of H (3x3 blocks: one per node on the diagonal, one per connected pair below
+  // it; the solver reads the lower triangle) is fixed during the optimization: built once, each
+  // iteration then adds into the values through the offsets of the blocks' columns.
+  Eigen::SparseMatrix<double> H(3 * n, 3 * n);
+  std::vector<std::array<int, 3>> block_columns;  // per block: offset of its first row in each column
+  std::vector<int> edge_block(edges_.size());
+  {
+    std::vector<std::pair<int, int>> blocks;  // (row block, column block), row >= column
+    blocks.reserve(static_cast<size_t>(n) + edges_.size());
+    for (int k = 0; k < n; ++k) blocks.emplace_back(k, k);
+    for (const PoseGraphEdge& edge : edges_) blocks.emplace_back(std::max(edge.from, edge.to), std::min(edge.from, edge.to));
+    std::sort(blocks.begin() + n, blocks.end());
+    blocks.erase(std::unique(blocks.begin() + n, blocks.end()), blocks.end());
+    std::vector<Eigen::Triplet<double>> pattern;
+    pattern.reserve(blocks.size() * 9);
+    for (const auto& [row, col] : blocks)
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) pattern.emplace_back(3 * row + r, 3 * col + c, 0.0);
+    H.setFromTriplets(pattern.begin(), pattern.end());
+    H.makeCompressed();
+    auto offset = [&](int row, int col) {
+      const int* begin = H.innerIndexPtr() + H.outerIndexPtr()[col];
+      const int* end = H.innerIndexPtr() + H.outerIndexPtr()[col + 1];
+      return static_cast<int>(std::lower_bound(begin, end, row) - H.innerIndexPtr());
+    };
+    block_columns.resize(blocks.size());
+    for (size_t q = 0; q < blocks.size(); ++q)
+      for (int c = 0; c < 3; ++c) block_columns[q][static_cast<size_t>(c)] = offset(3 * blocks[q].first, 3 * blocks[q].second + c);
+    for (size_t e = 0; e < edges_.size(); ++e) {
+      const std::pair<int, int> key(std::max(edges_[e].from, edges_[e].to), std::min(edges_[e].from, edges_[e].to));
+      edge_block[e] = key.first == key.second
+                          ? key.first
+                          : n + static_cast<int>(std::lower_bound(blocks.begin() + n, blocks.end(), key) - (blocks.begin() + n));
+    }
+  }
+  double* values = H.valuePtr();
+  auto add_block = [&](int block, const Eigen::Matrix3d& M) {
+    for (int c = 0; c < 3; ++c) {
+      double* column = values + block_columns[static_cast<size_t>(block)][static_cast<size_t>(c)];
+      for (int r = 0; r < 3; ++r) column[r] += M(r, c);
+    }
+  };
   Eigen::VectorXd b(3 * n);
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
   bool pattern_analyzed = false;
   for (int iteration = 0; iteration < config.max_iterations; ++iteration) {
-    triplets.clear();
-    triplets.reserve(edges_.size() * 36 + priors_.size() * 9 + static_cast<size_t>(n) * 3);
+    std::fill(values, values + H.nonZeros(), 0.0);
     b.setZero();
-    for (const PoseGraphEdge& edge : edges_) {
+    for (size_t q = 0; q < edges_.size(); ++q) {
+      const PoseGraphEdge& edge = edges_[q];
       const Pose2& Ti = pose(edge.from);
       const Pose2& Tj = pose(edge.to);
       const Eigen::Vector3d e = EdgeError(Ti, Tj, edge.T_from_to);
@@ -80,14 +122,11 @@ PoseGraphOptimizeResult PoseGraph::optimize(const PoseGraphOptimizeConfig& confi
       const Eigen::Matrix3d Hii = A.transpose() * info * A, Hij = A.transpose() * info * B,
                             Hjj = B.transpose() * info * B;
       const int i3 = 3 * edge.from, j3 = 3 * edge.to;
-      for (int r = 0; r < 3; ++r) {
-        for (int k = 0; k < 3; ++k) {
-          triplets.emplace_back(i3 + r, i3 + k, Hii(r, k));
-          triplets.emplace_back(j3 + r, j3 + k, Hjj(r, k));
-          triplets.emplace_back(i3 + r, j3 + k, Hij(r, k));
-          triplets.emplace_back(j3 + k, i3 + r, Hij(r, k));
-        }
-      }
+      add_block(edge.from, Hii);
+      add_block(edge.to, Hjj);
+      // Hij is the block at (from, to); the lower triangle holds it, or its transpose at (to, from).
+      if (edge.from >= edge.to) add_block(edge_block[q], Hij);
+      if (edge.from <= edge.to) add_block(edge_block[q], Hij.transpose());
       b.segment<3>(i3) += A.transpose() * info * e;
       b.segment<3>(j3) += B.transpose() * info * e;
     }
@@ -97,16 +136,12 @@ PoseGraphOptimizeResult PoseGraph::optimize(const PoseGraphOptimizeConfig& confi
       // d e / d x_node ~ [R0^T 0; 0 1] (R0 the prior's rotation).
       Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
       J.topLeftCorner<2, 2>() = prior.T_map_node.rotation().transpose();
-      const Eigen::Matrix3d H = J.transpose() * prior.information * J;
       const int i3 = 3 * prior.node;
-      for (int r = 0; r < 3; ++r)
-        for (int k = 0; k < 3; ++k) triplets.emplace_back(i3 + r, i3 + k, H(r, k));
+      add_block(prior.node, J.transpose() * prior.information * J);
       b.segment<3>(i3) += J.transpose() * prior.information * e;
     }
     // A tiny damping keeps nodes that nothing constrains (none, normally) solvable.
-    for (int k = 0; k < 3 * n; ++k) triplets.emplace_back(k, k, 1e-9);
-    Eigen::SparseMatrix<double> H(3 * n, 3 * n);
-    H.setFromTriplets(triplets.begin(), triplets.end());
+    for (int k = 0; k < n; ++k) add_block(k, 1e-9 * Eigen::Matrix3d::Identity());
     if (!pattern_analyzed) {
       solver.analyzePattern(H);
       pattern_analyzed = true;

@@ -7,6 +7,7 @@
 
 #include "tsdslam/common/trajectory_io.hpp"
 #include "tsdslam/slam/pose2.hpp"
+#include "tsdslam/slam/scan.hpp"
 
 namespace tsdslam::common {
 
@@ -70,5 +71,21 @@ struct AteResult {
 /// is fitted to the matched positions first. All figures are zero when nothing matched.
 AteResult AbsoluteTrajectoryError(const Trajectory& estimate, const Trajectory& reference,
                                   bool align_se2, double max_stamp_gap_s = 0.05);
+
+/// How far the scans themselves disagree with a trajectory: each scan with a pose (nearest
+/// stamp within max_stamp_gap_s) is registered by point-to-line ICP, from its own pose, against
+/// the scan before it placed at that one's pose, and the move ICP makes is measured. A trajectory
+/// the scans agree with scores the matcher's noise; applied to a dataset's reference it tells how
+/// much of the consecutive relations' error the reference itself carries.
+struct ScanConsistency {
+  int pairs = 0;       // consecutive scans that both have a pose
+  int registered = 0;  // ... whose registration was accepted (the figures are over these)
+  double mean_m = 0.0;
+  double median_m = 0.0;
+  double mean_deg = 0.0;
+};
+
+ScanConsistency EvaluateScanConsistency(const std::vector<slam::LaserScan>& scans, const Trajectory& trajectory,
+                                        double max_stamp_gap_s = 0.05);
 
 }  // namespace tsdslam::common
