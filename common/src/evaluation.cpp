@@ -1,15 +1,15 @@
 #include "tsdslam/common/evaluation.hpp"
 
-#include "tsdslam/slam/localizer.hpp"
-#include "tsdslam/slam/loop_closure.hpp"
-#include "tsdslam/slam/registration.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <limits>
 #include <tuple>
 #include <utility>
+
+#include "tsdslam/slam/localizer.hpp"
+#include "tsdslam/slam/loop_closure.hpp"
+#include "tsdslam/slam/registration.hpp"
 
 namespace tsdslam::common {
 namespace {

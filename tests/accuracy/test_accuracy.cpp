@@ -76,7 +76,7 @@ LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loo
   return run;
 }
 
-// The frames of the shifted-frame tests (deploy/shifted-frames.sh uses the same and one more).
+// The frames of the shifted-frame tests (deploy/shifted-frames.sh uses the same among its twelve).
 const slam::Pose2 kShifts[] = {{0.003, -0.002, 0.002}, {-0.004, 0.005, -0.004}};
 
 // Measured: 0.0451 m, 0.57 deg (0.0462 m before the final refinement); 278 loops closed, 21 map
@@ -94,20 +94,17 @@ TEST(Accuracy, Intel) {
   EXPECT_LE(run.stats.map_rebuilds, 30);
   EXPECT_GE(run.refinement.pairs_matched, 3000);
   EXPECT_LT(run.errors.translation_mean_m, run.errors_unrefined.translation_mean_m);
-}
 
-// The relations come from the reference (the published corrected poses), which the scans do not
-// quite agree with: registered against the scan before it at the reference's poses, a scan moves
-// 0.0296 m on average (intel; aces 0.0493 m), about the consecutive relations' error (intel
-// 0.0285 m). At the poses tsdslam puts them the scans agree better (0.0119 m): the reference
-// carries much of that error. `build/bin/tsdslam-eval T.tum --scans ../shared/datasets/intel.clf`
-TEST(Accuracy, IntelScansAgreeWithTheTrajectoryMoreThanWithTheReference) {
-  const LogRun run = RunLog("intel");
+  // The relations come from the reference (the published corrected poses), which the scans do
+  // not quite agree with: registered against the scan before it at the reference's poses, a scan
+  // moves 0.0296 m on average (aces 0.0493 m), about the consecutive relations' error (0.0285 m).
+  // At the poses tsdslam puts them the scans agree better (0.0119 m): the reference carries much
+  // of that error. `build/bin/tsdslam-eval T.tum --scans ../shared/datasets/intel.clf`
   const common::Trajectory reference = common::ReadTum(std::string(TSDSLAM_DATASETS_DIR) + "/intel.ref.tum");
   const common::ScanConsistency of_reference = common::EvaluateScanConsistency(run.scans, reference);
   const common::ScanConsistency of_run = common::EvaluateScanConsistency(run.scans, run.trajectory);
-  RecordProperty("reference_mean_m", std::to_string(of_reference.mean_m));
-  RecordProperty("run_mean_m", std::to_string(of_run.mean_m));
+  RecordProperty("scan_consistency_reference_m", std::to_string(of_reference.mean_m));
+  RecordProperty("scan_consistency_run_m", std::to_string(of_run.mean_m));
   EXPECT_GE(of_reference.registered, 900);
   EXPECT_GE(of_run.registered, 900);
   EXPECT_GT(of_reference.mean_m, 0.02);

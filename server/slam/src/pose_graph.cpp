@@ -61,7 +61,9 @@ PoseGraphOptimizeResult PoseGraph::optimize(const PoseGraphOptimizeConfig& confi
     std::vector<std::pair<int, int>> blocks;  // (row block, column block), row >= column
     blocks.reserve(static_cast<size_t>(n) + edges_.size());
     for (int k = 0; k < n; ++k) blocks.emplace_back(k, k);
-    for (const PoseGraphEdge& edge : edges_) blocks.emplace_back(std::max(edge.from, edge.to), std::min(edge.from, edge.to));
+    for (const PoseGraphEdge& edge : edges_) {
+      if (edge.from != edge.to) blocks.emplace_back(std::max(edge.from, edge.to), std::min(edge.from, edge.to));
+    }
     std::sort(blocks.begin() + n, blocks.end());
     blocks.erase(std::unique(blocks.begin() + n, blocks.end()), blocks.end());
     std::vector<Eigen::Triplet<double>> pattern;
