@@ -173,6 +173,8 @@ loop_closure:
   drift_translation_per_m: 0.04
   # the half-angle grows by this per metre driven since the last closure
   drift_rotation_rad_per_m: 0.004
+  # ... the driving counted from the candidate through the pose graph instead (a closed loop a shortcut)
+  window_from_graph: true
   # cap of the search half-width
   max_window_translation_m: 3
   # cap of the search half-angle
@@ -191,6 +193,14 @@ loop_closure:
   min_score: 0.15
   # ... and a translational sigma of at most this along its weakest direction (corridors slide)
   max_match_sigma_m: 0.004
+  # ... and at most this fraction of either side's returns inside space the other saw free (0: off)
+  max_free_space_conflict_ratio: 0.3
+  # ... counting returns this far in front of the other's return on their bearing
+  free_space_margin_m: 0.3
+  # a wide window searches the submaps of this many candidates at most, nearest first
+  wide_candidates: 4
+  # ... each this far at least from those taken
+  wide_candidate_spacing_m: 3
   # the search's prior towards the guess has this fraction of the window as sigma
   prior_window_fraction: 0.5
   # uncertainty of tracking's motion between two consecutive graph nodes

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "tsdslam/slam/loop_closure.hpp"
@@ -115,6 +116,54 @@ TEST(Refinement, BadSettingsAreNamedAndNoGraphMeansNoRefinement) {
   const RefinementResult result = slam.refine();
   EXPECT_EQ(result.pairs_tried, 0);
   EXPECT_FALSE(result.solved);
+}
+
+// A 180-beam scan of a wall across its view at distance x_m (ranges x / cos(bearing), none
+// beyond 30 m), and its end points.
+LaserScan WallScan(double x_m) {
+  LaserScan scan;
+  for (int i = 0; i < scan.geometry.beam_count; ++i) {
+    const double c = std::cos(scan.geometry.angleOf(i));
+    scan.ranges_m.push_back(c > x_m / 30.0 ? static_cast<float>(x_m / c) : std::numeric_limits<float>::infinity());
+  }
+  return scan;
+}
+
+// The free-space check of a loop match: scan b sees a wall 5 m ahead. The same wall seen from
+// the same pose conflicts nowhere; a wall 2 m nearer sits inside the space b saw free (every
+// point it can judge conflicts); a wall 3 m farther is hidden behind b's wall (b judges none of
+// it); and b's wall seen from a pose 2 m back, in a's own frame at 7 m, agrees again.
+TEST(LoopClosure, FreeSpaceConflictsTellAWallInsideObservedFreeSpace) {
+  const LaserScan b = WallScan(5.0);
+  const Pose2 T_map_b{1.0, 2.0, 0.3};
+  auto conflicts = [&](double wall_m, const Pose2& T_b_a) {
+    FreeSpaceConflicts counts;
+    CountFreeSpaceConflicts(ScanToPoints(WallScan(wall_m), 30.0), T_map_b * T_b_a, b, T_map_b, 0.3, &counts);
+    return counts;
+  };
+  const FreeSpaceConflicts same = conflicts(5.0, {});
+  EXPECT_GT(same.informed, 100);
+  EXPECT_EQ(same.conflicting, 0);
+  const FreeSpaceConflicts nearer = conflicts(3.0, {});
+  EXPECT_GT(nearer.informed, 100);
+  EXPECT_DOUBLE_EQ(nearer.ratio(), 1.0);
+  const FreeSpaceConflicts hidden = conflicts(8.0, {});
+  EXPECT_EQ(hidden.informed, 0);
+  EXPECT_DOUBLE_EQ(hidden.ratio(), 0.0);
+  const FreeSpaceConflicts moved = conflicts(7.0, {-2.0, 0.0, 0.0});
+  EXPECT_GT(moved.informed, 100);
+  EXPECT_LT(moved.ratio(), 0.01);
+}
+
+// The loop closure's new settings are checked with the others.
+TEST(LoopClosure, FreeSpaceAndCandidateSettingsAreValidated) {
+  LoopClosureConfig config;
+  EXPECT_TRUE(config.validate().empty());
+  config.max_free_space_conflict_ratio = -0.1;
+  EXPECT_NE(config.validate().find("max_free_space_conflict_ratio"), std::string::npos);
+  config = LoopClosureConfig{};
+  config.wide_candidates = 0;
+  EXPECT_NE(config.validate().find("wide_candidates"), std::string::npos);
 }
 
 }  // namespace

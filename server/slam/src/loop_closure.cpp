@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace tsdslam::slam {
@@ -36,7 +37,38 @@ std::string LoopClosureConfig::validate() const {
     why << "rebuild thresholds must be >= 0";
   else if (lost_min_failed_registrations < 1 || !(lost_max_window_translation_m >= 0.0))
     why << "lost_min_failed_registrations must be >= 1 and lost_max_window_translation_m >= 0";
+  else if (!(max_free_space_conflict_ratio >= 0.0 && free_space_margin_m >= 0.0))
+    why << "max_free_space_conflict_ratio and free_space_margin_m must be >= 0";
+  else if (wide_candidates < 1 || !(wide_candidate_spacing_m >= 0.0))
+    why << "wide_candidates must be >= 1 and wide_candidate_spacing_m >= 0";
   return why.str();
+}
+
+void CountFreeSpaceConflicts(const std::vector<Eigen::Vector2d>& points_a, const Pose2& T_map_a,
+                             const LaserScan& b, const Pose2& T_map_b, double margin_m,
+                             FreeSpaceConflicts* counts) {
+  const ScanGeometry& g = b.geometry;
+  const int n = g.beam_count;
+  if (n < 3 || static_cast<int>(b.ranges_m.size()) != n || g.angle_increment_rad <= 0.0) return;
+  const bool circle = g.isFullCircle();
+  const Pose2 T_b_a = Between(T_map_b, T_map_a);
+  for (const Eigen::Vector2d& p_a : points_a) {
+    const Eigen::Vector2d q = T_b_a * p_a;
+    double u = WrapAngle(std::atan2(q.y(), q.x()) - g.angle_min_rad) / g.angle_increment_rad;
+    if (u < -0.5) u += 2.0 * M_PI / g.angle_increment_rad;  // bearings wrapped below the first beam
+    const long j = std::lround(u);
+    if (!circle && (j < 1 || j > n - 2)) continue;
+    double nearest = std::numeric_limits<double>::infinity();
+    for (long k = j - 1; k <= j + 1; ++k) {
+      const int beam = static_cast<int>(((k % n) + n) % n);
+      if (b.isReturn(beam)) nearest = std::min(nearest, static_cast<double>(b.ranges_m[static_cast<size_t>(beam)]));
+    }
+    // Farther than the return plus the margin: hidden behind what b saw, b cannot judge it.
+    const double range = q.norm();
+    if (!std::isfinite(nearest) || range >= nearest + margin_m) continue;
+    ++counts->informed;
+    if (range < nearest - margin_m) ++counts->conflicting;
+  }
 }
 
 ScanCloud MakeScanCloud(const LaserScan& scan, double max_range_m) {

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <limits>
+#include <queue>
 
 #include <Eigen/Eigenvalues>
 
@@ -142,9 +145,12 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   mapped_poses_.push_back(T_grid_sensor);
   in_grid_.push_back(1);
   const LoopClosureConfig& lc = config_.loop_closure;
+  links_.emplace_back();
   if (self.last_node >= 0) {
     const Pose2 step = Between(self.T_grid_last_node, T_grid_sensor);
     self.travel_m += std::hypot(step.x, step.y);
+    links_[static_cast<size_t>(self.last_node)].emplace_back(node, std::hypot(step.x, step.y));
+    links_[static_cast<size_t>(node)].emplace_back(self.last_node, std::hypot(step.x, step.y));
     graph_.addEdge({self.last_node, node, step,
                     DiagonalInformation(lc.odometry_sigma_translation_m, lc.odometry_sigma_rotation_rad), 0.0});
   } else {
@@ -189,52 +195,118 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
   const Robot& self = robots_[static_cast<size_t>(robot)];
   const Node& me = nodes_[static_cast<size_t>(node)];
   const Pose2 T_map_guess = graph_.pose(node);
-  const double since_closure_m = self.travel_m - self.last_closure_travel_m;
   // A robot that fails to register where the map is (back on mapped ground, more drift than the
   // cap) searches wider.
   const bool lost = lc.lost_max_window_translation_m > 0.0 && self.failed_since_closure >= lc.lost_min_failed_registrations;
   const double cap_m = lost ? std::max(lc.max_window_translation_m, lc.lost_max_window_translation_m) : lc.max_window_translation_m;
-  const double window_m = std::min(cap_m, lc.window_translation_m + lc.drift_translation_per_m * since_closure_m);
-  const double window_rad = std::min(lc.max_window_rotation_rad, lc.window_rotation_rad + lc.drift_rotation_rad_per_m * since_closure_m);
+  // The drift between this node and an older one grows with the driving between them: since
+  // the robot's last closure, or through the graph (a closed loop a shortcut).
+  const std::vector<double> through_graph_m = lc.window_from_graph ? drivingThroughGraph(node) : std::vector<double>{};
+  const double since_closure_m = self.travel_m - self.last_closure_travel_m;
+  auto window_to = [&](int k, double* window_rad) {
+    const double driven_m = lc.window_from_graph ? through_graph_m[static_cast<size_t>(k)] : since_closure_m;
+    *window_rad = std::min(lc.max_window_rotation_rad, lc.window_rotation_rad + lc.drift_rotation_rad_per_m * driven_m);
+    return std::min(cap_m, lc.window_translation_m + lc.drift_translation_per_m * driven_m);
+  };
 
-  // The nearest eligible older node.
-  int best = -1;
-  double best_d = lc.search_radius_m + window_m;
+  // The eligible older nodes near the guess, nearest first: the nearest is the candidate; a wide
+  // window also takes the next nearest that lie apart from those taken.
+  std::vector<std::pair<double, int>> eligible;
   for (int k = 0; k < node; ++k) {
     const Node& other = nodes_[static_cast<size_t>(k)];
     if (other.robot == robot && me.travel_m - other.travel_m < lc.min_travel_m) continue;
     const double d = (graph_.pose(k).translation() - T_map_guess.translation()).norm();
-    if (d < best_d) {
-      best_d = d;
-      best = k;
-    }
+    double window_rad = 0.0;
+    if (d < lc.search_radius_m + window_to(k, &window_rad)) eligible.emplace_back(d, k);
   }
-  if (best < 0) return false;
+  if (eligible.empty()) return false;
+  std::sort(eligible.begin(), eligible.end());
+  const double coarse_step_m = config_.localizer.correlative.coarse_step_m;
+  auto is_wide = [&](double window_m) { return lc.wide_steps > 0 && window_m > lc.wide_steps * coarse_step_m; };
+  double first_rad = 0.0;
+  const size_t wanted = is_wide(window_to(eligible.front().second, &first_rad)) ? static_cast<size_t>(lc.wide_candidates) : 1;
+  std::vector<int> candidates;
+  for (const auto& entry : eligible) {
+    if (candidates.size() >= wanted) break;
+    const Eigen::Vector2d at = graph_.pose(entry.second).translation();
+    const bool apart = std::all_of(candidates.begin(), candidates.end(), [&](int c) {
+      return (graph_.pose(c).translation() - at).norm() >= lc.wide_candidate_spacing_m;
+    });
+    if (apart) candidates.push_back(entry.second);
+  }
   ++stats_.loop_attempts;
 
+  std::optional<LoopMatch> best;
+  for (int candidate : candidates) {
+    double window_rad = 0.0;
+    const double window_m = window_to(candidate, &window_rad);
+    const std::optional<LoopMatch> match = matchSubmap(node, candidate, window_m, window_rad, is_wide(window_m));
+    if (match && (!best || match->score > best->score)) best = match;
+  }
+  if (!best) return false;
+  graph_.addEdge({best->candidate, node, Between(graph_.pose(best->candidate), best->T_map_sensor),
+                  DiagonalInformation(lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad), lc.loop_robust_scale});
+  graph_.optimize(PoseGraphOptimizeConfig{});
+  links_[static_cast<size_t>(best->candidate)].emplace_back(node, 0.0);
+  links_[static_cast<size_t>(node)].emplace_back(best->candidate, 0.0);
+  ++stats_.loops_closed;
+  return true;
+}
+
+std::vector<double> SequentialSlam::drivingThroughGraph(int from) const {
+  // Dijkstra over the tracking chains (their driving) and the closed loops (no driving).
+  std::vector<double> driven(links_.size(), std::numeric_limits<double>::infinity());
+  using Entry = std::pair<double, int>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  driven[static_cast<size_t>(from)] = 0.0;
+  open.emplace(0.0, from);
+  while (!open.empty()) {
+    const auto [d, k] = open.top();
+    open.pop();
+    if (d > driven[static_cast<size_t>(k)]) continue;
+    for (const auto& [next, length_m] : links_[static_cast<size_t>(k)]) {
+      if (d + length_m < driven[static_cast<size_t>(next)]) {
+        driven[static_cast<size_t>(next)] = d + length_m;
+        open.emplace(d + length_m, next);
+      }
+    }
+  }
+  return driven;
+}
+
+std::optional<SequentialSlam::LoopMatch> SequentialSlam::matchSubmap(int node, int candidate, double window_m,
+                                                                     double window_rad, bool wide) const {
+  const LoopClosureConfig& lc = config_.loop_closure;
+  const Node& me = nodes_[static_cast<size_t>(node)];
+  const Pose2 T_map_guess = graph_.pose(node);
   // Submap from the candidate's neighbours along its robot's path.
-  const Node& cand = nodes_[static_cast<size_t>(best)];
+  const Node& cand = nodes_[static_cast<size_t>(candidate)];
   std::vector<std::pair<const ScanCloud*, Pose2>> clouds;
-  for (int k = best; k >= 0 && static_cast<int>(clouds.size()) < lc.submap_max_nodes; --k) {
+  std::vector<int> submap_nodes;
+  auto take = [&](int k) {
+    clouds.emplace_back(&nodes_[static_cast<size_t>(k)].cloud, graph_.pose(k));
+    submap_nodes.push_back(k);
+  };
+  for (int k = candidate; k >= 0 && static_cast<int>(clouds.size()) < lc.submap_max_nodes; --k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
     if (cand.travel_m - n.travel_m > lc.submap_half_travel_m) break;
-    clouds.emplace_back(&n.cloud, graph_.pose(k));
+    take(k);
   }
-  for (int k = best + 1; k < node && static_cast<int>(clouds.size()) < lc.submap_max_nodes; ++k) {
+  for (int k = candidate + 1; k < node && static_cast<int>(clouds.size()) < lc.submap_max_nodes; ++k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
     if (n.travel_m - cand.travel_m > lc.submap_half_travel_m) break;
-    if (n.robot == robot && me.travel_m - n.travel_m < lc.min_travel_m) break;
-    clouds.emplace_back(&n.cloud, graph_.pose(k));
+    if (n.robot == me.robot && me.travel_m - n.travel_m < lc.min_travel_m) break;
+    take(k);
   }
 
   // Wide search, then ICP with a loose prior.
   const LocalizerConfig& loc = config_.localizer;
   const std::vector<Eigen::Vector2d>& points = me.points;
-  if (points.size() < 20) return false;
+  if (points.size() < 20) return std::nullopt;
   VirtualScan model = RenderClouds(clouds, T_map_guess, kSubmapRays, loc.raycast.max_range_m);
-  if (model.hitCount() < 20) return false;
+  if (model.hitCount() < 20) return std::nullopt;
 
   CorrelativeConfig cc = loc.correlative;
   cc.window_translation_m = window_m;
@@ -242,39 +314,44 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
   cc.prior_sigma_translation_m = lc.prior_window_fraction * window_m;
   cc.prior_sigma_rotation_rad = lc.prior_window_fraction * window_rad;
   Pose2 T_map_start = T_map_guess;
-  if (lc.wide_steps > 0 && window_m > lc.wide_steps * cc.coarse_step_m) {
+  if (wide) {
     // A window wider than wide_steps coarse steps: first searched with steps of a
     // wide_steps-th of it, then at the usual steps around the best pose found, the submap
     // rendered again from there.
-    CorrelativeConfig wide = cc;
-    wide.coarse_step_m = window_m / lc.wide_steps;
-    wide.fine_step_m = std::max(cc.fine_step_m, 0.25 * wide.coarse_step_m);
-    wide.coarse_step_rad = std::max(cc.coarse_step_rad, window_rad / lc.wide_steps);
-    wide.fine_step_rad = std::max(cc.fine_step_rad, 0.25 * wide.coarse_step_rad);
-    T_map_start = MatchCorrelative(points, model, T_map_guess, wide).T_map_sensor;
+    CorrelativeConfig coarse = cc;
+    coarse.coarse_step_m = window_m / lc.wide_steps;
+    coarse.fine_step_m = std::max(cc.fine_step_m, 0.25 * coarse.coarse_step_m);
+    coarse.coarse_step_rad = std::max(cc.coarse_step_rad, window_rad / lc.wide_steps);
+    coarse.fine_step_rad = std::max(cc.fine_step_rad, 0.25 * coarse.coarse_step_rad);
+    T_map_start = MatchCorrelative(points, model, T_map_guess, coarse).T_map_sensor;
     model = RenderClouds(clouds, T_map_start, kSubmapRays, loc.raycast.max_range_m);
-    if (model.hitCount() < 20) return false;
-    cc.window_translation_m = wide.coarse_step_m;
-    cc.window_rotation_rad = wide.coarse_step_rad;
+    if (model.hitCount() < 20) return std::nullopt;
+    cc.window_translation_m = coarse.coarse_step_m;
+    cc.window_rotation_rad = coarse.coarse_step_rad;
     cc.prior_sigma_translation_m = lc.prior_window_fraction * cc.window_translation_m;
     cc.prior_sigma_rotation_rad = lc.prior_window_fraction * cc.window_rotation_rad;
   }
   const CorrelativeResult searched = MatchCorrelative(points, model, T_map_start, cc);
-  if (searched.score < lc.min_score) return false;
+  if (searched.score < lc.min_score) return std::nullopt;
   RegistrationConfig rc = loc.registration;
   rc.prior_sigma_translation_m = 1.0;
   rc.prior_sigma_rotation_rad = 0.5;
   const Registration reg = RegisterPointToLine(points, model, searched.T_map_sensor, rc);
-  if (!reg.accepted || reg.inlier_ratio < lc.min_inlier_ratio || reg.rms_m > lc.max_rms_m) return false;
+  if (!reg.accepted || reg.inlier_ratio < lc.min_inlier_ratio || reg.rms_m > lc.max_rms_m) return std::nullopt;
   // A match the scene leaves loose along some direction (a corridor) slides along it: refused.
   const double weakest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(reg.information.topLeftCorner<2, 2>()).eigenvalues()(0);
-  if (!(weakest * lc.max_match_sigma_m * lc.max_match_sigma_m >= 1.0)) return false;
-
-  graph_.addEdge({best, node, Between(graph_.pose(best), reg.T_map_sensor),
-                  DiagonalInformation(lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad), lc.loop_robust_scale});
-  graph_.optimize(PoseGraphOptimizeConfig{});
-  ++stats_.loops_closed;
-  return true;
+  if (!(weakest * lc.max_match_sigma_m * lc.max_match_sigma_m >= 1.0)) return std::nullopt;
+  // A match that puts either side's returns inside space the other saw free: refused.
+  if (lc.max_free_space_conflict_ratio > 0.0) {
+    FreeSpaceConflicts mine, theirs;
+    for (int k : submap_nodes) {
+      const Node& n = nodes_[static_cast<size_t>(k)];
+      CountFreeSpaceConflicts(me.points, reg.T_map_sensor, n.scan, graph_.pose(k), lc.free_space_margin_m, &mine);
+      CountFreeSpaceConflicts(n.points, graph_.pose(k), me.scan, reg.T_map_sensor, lc.free_space_margin_m, &theirs);
+    }
+    if (std::max(mine.ratio(), theirs.ratio()) > lc.max_free_space_conflict_ratio) return std::nullopt;
+  }
+  return LoopMatch{candidate, reg.T_map_sensor, searched.score};
 }
 
 void SequentialSlam::applyCorrections() {

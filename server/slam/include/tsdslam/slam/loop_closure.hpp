@@ -6,21 +6,24 @@
 // older node that lies near it (same robot after a long drive, or another robot), with a wide
 // correlative search and ICP, and an accepted match becomes a robust loop edge. The submap is
 // the neighbours' scan points with normals, rendered as a virtual scan from the guess (a
-// z-buffer per ray), so a candidate costs microseconds to build. After the graph is optimized
-// the shared map is rebuilt from the corrected poses.
+// z-buffer per ray), so a candidate costs microseconds to build. The search window grows with
+// the driving between the two nodes through the graph (a closed loop a shortcut); a wide window
+// tries the submaps of several candidates; a match must not put either side's returns inside
+// space the other saw free. After the graph is optimized the shared map is rebuilt from the
+// corrected poses.
 //
 // On by default in tsdslam-offline (--no-loop-closure: tracking alone); the server does not run
 // it yet. A correction that moves the map around the robots rigidly (the best 2D rigid fit of
 // the nearby nodes, from where they were integrated to where the graph now puts them, leaves
 // them within rebuild_min_correction_*) moves the grid's frame instead: tracking goes on in the
-// grid, the graph's poses are the grid's carried by that transform (intel: 21 rebuilds, the
+// grid, the graph's poses are the grid's carried by that transform (intel: 14 rebuilds, the
 // "loop closure:" line of tsdslam-offline). Otherwise the map is rebuilt, locally during the run (the scans taken
 // within rebuild_local_m of a robot, returns up to rebuild_max_range_m, only a band in front of
 // each return): tracking needs a consistent map around the robot; the whole map is rebuilt at
 // the end when a map is wanted (finish()). After the last scan, RefinementConfig adds dense
 // short matches between all nearby poses and optimizes once more.
-// Measured here (README has the commands): intel 0.0451 m / 0.57 deg (0.0619 m without loop
-// closure), 278 closures; aces 0.0598 m / 0.54 deg (1.60 m without: its 150 m first loop
+// Measured here (README has the commands): intel 0.0455 m / 0.57 deg (0.0619 m without loop
+// closure), 284 closures; aces 0.0648 m / 0.53 deg (1.60 m without: its 150 m first loop
 // returns metres off, hence the wide two-level search); csail-raw about 60 % as fast as without
 // loop closure, the difference mostly in rebuilds and the refinement (the "time:" line of
 // tsdslam-offline).
@@ -53,11 +56,15 @@ struct LoopClosureConfig {
   double submap_half_travel_m = 3.0;
   int submap_max_nodes = 21;
   /// Search window half-widths: base plus drift_per_m times the driving since the robot's last
-  /// closure, capped.
+  /// closure (or through the graph, window_from_graph), capped.
   double window_translation_m = 0.4;
   double window_rotation_rad = 0.15;
   double drift_translation_per_m = 0.04;
   double drift_rotation_rad_per_m = 0.004;
+  /// ... the driving counted from the candidate through the pose graph instead (along the
+  /// robots' paths, a closed loop a shortcut): the middle of a loop just closed is as uncertain
+  /// as before, although the robot closed a loop a moment ago.
+  bool window_from_graph = true;
   double max_window_translation_m = 3.0;
   double max_window_rotation_rad = 0.35;
   /// ... unless tracking failed to register at least lost_min_failed_registrations scans since
@@ -77,6 +84,20 @@ struct LoopClosureConfig {
   /// ... and the match's translational sigma along its weakest direction (from the ICP
   /// information) at most this: a corridor match slides along the corridor.
   double max_match_sigma_m = 0.004;
+  /// ... and the two sides must not see through each other: a match is refused when more than
+  /// this fraction of the new scan's points (or of a submap scan's) that the other scan can
+  /// judge lie more than free_space_margin_m in front of the other scan's return on their
+  /// bearing, inside space it saw free (CountFreeSpaceConflicts, against each submap scan and
+  /// back). A corridor alias lines the walls up but puts the corridor's ends and side openings
+  /// where the other scan saw through (0 turns the check off).
+  double max_free_space_conflict_ratio = 0.3;
+  double free_space_margin_m = 0.3;
+  /// A wide window (see wide_steps) searches the submaps of up to this many candidates, the
+  /// nearest eligible node first and then the next nearest at least wide_candidate_spacing_m
+  /// from those taken: after a long drive the nearest node to the guess is often not the one
+  /// near the true place. The best accepted match wins.
+  int wide_candidates = 4;
+  double wide_candidate_spacing_m = 3.0;
   /// Prior of the search towards the guess: this fraction of the window as sigma.
   double prior_window_fraction = 0.5;
   /// Uncertainty of the edges: tracking's relative motion per node step, and a loop match.
@@ -110,13 +131,14 @@ struct LoopClosureConfig {
 /// heading), and every accepted match becomes a robust edge of the pose graph, which is then
 /// optimized once more. Loop closure during the run keeps tracking on a consistent map with a
 /// few wide searches; this adds the dense web of short, well-overlapping matches that a
-/// revisit offers (intel 4,884 of them, aces 1,465), which the online closures leave out. On
-/// aces its revisit relations fall from 0.064 m to 0.051 m, relations between scans ten apart
-/// from 0.125 m to 0.107 m (tsdslam-eval --by-kind), all 0.0720 -> 0.0598 m; intel 0.0462 ->
-/// 0.0451 m. Needs
+/// revisit offers (intel 4,890 of them, aces 1,478), which the online closures leave out. On
+/// aces its revisit relations fall from 0.072 m to 0.058 m, relations between scans ten apart
+/// from 0.125 m to 0.109 m (tsdslam-eval --by-kind), all 0.0770 -> 0.0648 m; intel 0.0463 ->
+/// 0.0455 m. Needs
 /// loop_closure.enabled (the graph). With every partner instead of the nearest 8 (`--config`
 /// with `refinement: {max_pairs_per_node: 1000}`, 2.2x the matches): aces 0.0591 m, intel
-/// 0.0443 m, for 0.8 s and 4.6 s.
+/// 0.0443 m, for 0.8 s and 4.6 s (measured before the search windows were sized through the
+/// graph).
 struct RefinementConfig {
   bool enabled = true;
   /// A node's partners: the nodes whose pose lies within this of its own ...
@@ -149,6 +171,19 @@ struct ScanCloud {
 /// End points of the returns up to max_range_m, each with the normal of a line fitted through
 /// its neighbours along the scan (points without a clean fit are dropped).
 ScanCloud MakeScanCloud(const LaserScan& scan, double max_range_m);
+
+/// How far two scans see through each other: of the points of a (its MatchPoints, placed at
+/// T_map_a), those b can judge are `informed`: on a bearing where b has a return (the beam and
+/// its two neighbours, the nearest counting) and not more than margin_m behind it. Those more
+/// than margin_m in front of it, in space b saw free, are `conflicting`.
+struct FreeSpaceConflicts {
+  int conflicting = 0;
+  int informed = 0;
+  double ratio() const { return informed == 0 ? 0.0 : static_cast<double>(conflicting) / informed; }
+};
+void CountFreeSpaceConflicts(const std::vector<Eigen::Vector2d>& points_a, const Pose2& T_map_a,
+                             const LaserScan& b, const Pose2& T_map_b, double margin_m,
+                             FreeSpaceConflicts* counts);
 
 /// A virtual scan of the clouds (each placed at its T_map_sensor) seen from T_map_view: for each
 /// of `rays` rays over the full circle the nearest point facing the view, within max_range_m.

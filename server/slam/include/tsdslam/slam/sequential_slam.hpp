@@ -5,6 +5,7 @@
 // Used for offline replay and tests; the server runs the tracking steps on its localize and
 // mapping threads.
 
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -95,7 +96,16 @@ class SequentialSlam {
     std::vector<Eigen::Vector2d> points;  // MatchPoints of the scan, for closing loops
   };
 
+  // An accepted match of a node against the submap around an older one.
+  struct LoopMatch {
+    int candidate;
+    Pose2 T_map_sensor;  // where the match puts the node
+    double score;        // correlative score, 0..1
+  };
   bool tryCloseLoop(int robot, int node);
+  // Driving from node `from` to every node through the graph (a closed loop counts as none).
+  std::vector<double> drivingThroughGraph(int from) const;
+  std::optional<LoopMatch> matchSubmap(int node, int candidate, double window_m, double window_rad, bool wide) const;
   // The node pose lies within radius_m of some robot's last node (radius 0: always).
   bool nearRobot(const Pose2& T_map_node, double radius_m) const;
   void applyCorrections();
@@ -108,6 +118,8 @@ class SequentialSlam {
   std::vector<Eigen::Vector2d> footprint_;
   std::vector<uint8_t> excluded_;
   std::vector<Node> nodes_;
+  // Per node: its neighbours in the graph with the driving between them (0 for a closed loop).
+  std::vector<std::vector<std::pair<int, double>>> links_;
   PoseGraph graph_;
   std::vector<Pose2> mapped_poses_;  // node poses in the grid's frame, where they were integrated
   std::vector<uint8_t> in_grid_;     // the node is in the grid (a local rebuild leaves some out)
