@@ -203,10 +203,13 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
   // the robot's last closure, or through the graph (a closed loop a shortcut).
   const std::vector<double> through_graph_m = lc.window_from_graph ? drivingThroughGraph(node) : std::vector<double>{};
   const double since_closure_m = self.travel_m - self.last_closure_travel_m;
-  auto window_to = [&](int k, double* window_rad) {
+  struct Window {
+    double translation_m, rotation_rad;
+  };
+  auto window_to = [&](int k) {
     const double driven_m = lc.window_from_graph ? through_graph_m[static_cast<size_t>(k)] : since_closure_m;
-    *window_rad = std::min(lc.max_window_rotation_rad, lc.window_rotation_rad + lc.drift_rotation_rad_per_m * driven_m);
-    return std::min(cap_m, lc.window_translation_m + lc.drift_translation_per_m * driven_m);
+    return Window{std::min(cap_m, lc.window_translation_m + lc.drift_translation_per_m * driven_m),
+                  std::min(lc.max_window_rotation_rad, lc.window_rotation_rad + lc.drift_rotation_rad_per_m * driven_m)};
   };
 
   // The eligible older nodes near the guess, nearest first: the nearest is the candidate; a wide
@@ -216,15 +219,13 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
     const Node& other = nodes_[static_cast<size_t>(k)];
     if (other.robot == robot && me.travel_m - other.travel_m < lc.min_travel_m) continue;
     const double d = (graph_.pose(k).translation() - T_map_guess.translation()).norm();
-    double window_rad = 0.0;
-    if (d < lc.search_radius_m + window_to(k, &window_rad)) eligible.emplace_back(d, k);
+    if (d < lc.search_radius_m + window_to(k).translation_m) eligible.emplace_back(d, k);
   }
   if (eligible.empty()) return false;
   std::sort(eligible.begin(), eligible.end());
   const double coarse_step_m = config_.localizer.correlative.coarse_step_m;
   auto is_wide = [&](double window_m) { return lc.wide_steps > 0 && window_m > lc.wide_steps * coarse_step_m; };
-  double first_rad = 0.0;
-  const size_t wanted = is_wide(window_to(eligible.front().second, &first_rad)) ? static_cast<size_t>(lc.wide_candidates) : 1;
+  const size_t wanted = is_wide(window_to(eligible.front().second).translation_m) ? static_cast<size_t>(lc.wide_candidates) : 1;
   std::vector<int> candidates;
   for (const auto& entry : eligible) {
     if (candidates.size() >= wanted) break;
@@ -238,9 +239,9 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
 
   std::optional<LoopMatch> best;
   for (int candidate : candidates) {
-    double window_rad = 0.0;
-    const double window_m = window_to(candidate, &window_rad);
-    const std::optional<LoopMatch> match = matchSubmap(node, candidate, window_m, window_rad, is_wide(window_m));
+    const Window window = window_to(candidate);
+    const std::optional<LoopMatch> match =
+        matchSubmap(node, candidate, window.translation_m, window.rotation_rad, is_wide(window.translation_m));
     if (match && (!best || match->score > best->score)) best = match;
   }
   if (!best) return false;
