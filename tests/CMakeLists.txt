@@ -1,8 +1,10 @@
 include(GoogleTest)
 
-# tsdslam_add_test(<name> SOURCES ... LIBS ... [LABELS ...]): one gtest binary, tests discovered.
+# tsdslam_add_test(<name> SOURCES ... LIBS ... [LABELS ...] [SERIAL]): one gtest binary, tests
+# discovered. SERIAL: its tests run alone (timing over an emulated link must not compete with
+# the CPU-bound accuracy tests of a parallel ctest).
 function(tsdslam_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
@@ -14,7 +16,11 @@ function(tsdslam_add_test name)
   if(ARG_LABELS)
     set(labels ${ARG_LABELS})
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+  set(serial FALSE)
+  if(ARG_SERIAL)
+    set(serial TRUE)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" RUN_SERIAL ${serial} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 add_subdirectory(slam)

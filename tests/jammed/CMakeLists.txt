@@ -4,5 +4,6 @@
 tsdslam_add_test(test_jammed
   SOURCES test_jammed.cpp
   LIBS tsdslam::common
-  LABELS jammed)
+  LABELS jammed
+  SERIAL)
 add_dependencies(test_jammed tsdslam-server tsdslam-robot tsdslam-eval)
