@@ -180,7 +180,7 @@ TEST(Accuracy, IntelTrackingOnly) {
 
 // The same log with its frame moved by a few millimetres and a fraction of a degree must score
 // about the same: the result must not hinge on where the map's cells happen to fall.
-// Measured: 0.0460 m and 0.0522 m (base 0.0455 m); over deploy/shifted-frames.sh's twelve frames
+// Measured: 0.0522 m and 0.0460 m (base 0.0455 m); over deploy/shifted-frames.sh's twelve frames
 // 0.0448 - 0.0516 m, mean 0.0470 m. The runs are chaotic at this level (README, Known gaps), so
 // the bound is the frames' spread, not the 0.05 m target the unmoved log is held to.
 TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
