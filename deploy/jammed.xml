@@ -4,7 +4,9 @@
      commands are reliable). As radio.xml, plus:
      - no multicast at all: discovery by unicast to TSDSLAM_PEER only;
      - a smaller retransmit burst, so repairs of map tiles never starve scans and poses;
-     - slower participant announcements (SPDPInterval), cutting discovery chatter.
+     - slower participant announcements (SPDPInterval), cutting discovery chatter;
+     - MaxAutoParticipantIndex 9, as in radio.xml: each announcement is 10 datagrams per
+       participant and peer, not 41 (raise it for more than 10 DDS processes on one host).
      Pick it below ~128 kbit/s or above ~10 % frame loss. -->
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain id="any">
@@ -17,7 +19,7 @@
     <Discovery>
       <Tag>${TSDSLAM_DDS_TAG:-tsdslam}</Tag>
       <ParticipantIndex>auto</ParticipantIndex>
-      <MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>
+      <MaxAutoParticipantIndex>9</MaxAutoParticipantIndex>
       <Peers><Peer Address="${TSDSLAM_PEER:-127.0.0.1}"/></Peers>
       <SPDPInterval>10s</SPDPInterval>
     </Discovery>

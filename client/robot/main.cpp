@@ -22,7 +22,7 @@
 #include "tsdslam/sim/scenario.hpp"
 
 using namespace tsdslam;
-using Clock = std::chrono::system_clock;
+using Clock = std::chrono::steady_clock;
 
 namespace {
 
@@ -31,7 +31,14 @@ void OnSignal(int) { g_stop = true; }
 
 
 
-double NowS() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
+// The shared epoch is Unix time (robot processes of one run agree on it), but the schedule runs on
+// the steady clock: a step of the wall clock (NTP setting a fresh machine's time) must not make a
+// simulated robot skip or burst seconds of scans.
+Clock::time_point SteadyFromUnixS(double unix_s) {
+  const double ahead_s =
+      unix_s - std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  return Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(ahead_s));
+}
 
 }  // namespace
 
@@ -179,12 +186,11 @@ int main(int argc, char** argv) {
         ++sent;
       }
     } else {
-      const double epoch = epoch_s > 0 ? epoch_s : NowS();
+      const Clock::time_point epoch = epoch_s > 0 ? SteadyFromUnixS(epoch_s) : Clock::now();
       while (!g_stop) {
         const double t = simulator->nextStampS();
         if (t > scenario->duration_s || (duration_s > 0 && t > duration_s)) break;
-        const double wait = epoch + t - NowS();
-        if (wait > 0) std::this_thread::sleep_for(std::chrono::duration<double>(wait));
+        std::this_thread::sleep_until(epoch + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t)));
         auto s = simulator->next();
         if (!s) break;
         if (no_odom) s->scan.T_odom_sensor.reset();

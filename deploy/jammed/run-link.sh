@@ -117,11 +117,15 @@ fi
 
 # The profile's Cyclone config, with the interface named (not autodetermined: in a namespace that
 # would pick the veth anyway, on the host it would pick the first real NIC instead of lo). On lo,
-# which has no multicast, multicast is switched off as in deploy/loopback.xml.
+# which has no multicast, multicast is switched off and the participant indices are those of
+# deploy/loopback.xml (0..40: the whole machine's DDS processes share lo's ports).
 xml_for() {  # $1 interface
   local x
   x=$(sed "s|<NetworkInterface autodetermine=\"true\" priority=\"default\"/>|<NetworkInterface name=\"$1\"/>|" "$repo/deploy/$profile.xml")
-  if [ "$1" = lo ]; then x=$(sed 's|<AllowMulticast>[a-z]*</AllowMulticast>|<AllowMulticast>false</AllowMulticast>|' <<< "$x"); fi
+  if [ "$1" = lo ]; then
+    x=$(sed -e 's|<AllowMulticast>[a-z]*</AllowMulticast>|<AllowMulticast>false</AllowMulticast>|' \
+            -e 's|<MaxAutoParticipantIndex>[0-9]*</MaxAutoParticipantIndex>|<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>|' <<< "$x")
+  fi
   grep -q "NetworkInterface name=\"$1\"" <<< "$x" || { echo "run-link.sh: cannot name the interface in deploy/$profile.xml" >&2; return 1; }
   printf '%s\n' "$x"
 }
@@ -147,7 +151,7 @@ robot_args=(--id "$robot" --sim "$scenario" --robot "$robot" --profile "$profile
 [ "${check_tiles:-0}" = 0 ] || robot_args+=(--map-out "$out/robot-map" --map-wait 10)
 # --adaptive: the robot sends fewer scans when poses come back late or not at all.
 [ "${adaptive:-0}" = 0 ] || robot_args+=(--adaptive)
-t_start=$(date +%s.%N)
+t_start=$(cut -d" " -f1 /proc/uptime)  # seconds since boot: immune to a step of the wall clock
 ${bot_exec[@]+"${bot_exec[@]}"} env CYCLONEDDS_URI="file://$out/dds-robot.xml" TSDSLAM_PEER="$srv_ip" \
   "$bin/tsdslam-robot" "${robot_args[@]}" > "$out/$robot.log" 2>&1 &
 bot_pid=$!
@@ -159,7 +163,7 @@ status=0
 wait "$bot_pid" || status=$?
 bot_pid=""
 kill "$watchdog" 2>/dev/null || true; wait "$watchdog" 2>/dev/null || true
-t_end=$(date +%s.%N)
+t_end=$(cut -d" " -f1 /proc/uptime)
 [ "$status" = 0 ] || echo "run-link.sh: tsdslam-robot exited with $status (see $out/$robot.log)" >&2
 
 srv_tx1=$(counter "$srv_if" ${srv_exec[@]+"${srv_exec[@]}"})
