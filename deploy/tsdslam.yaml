@@ -201,6 +201,10 @@ loop_closure:
   wide_candidates: 4
   # ... each this far at least from those taken
   wide_candidate_spacing_m: 3
+  # a closure that moves older nodes more than this has them search for loops again (0: off)
+  retry_min_correction_m: 1
+  # ... one every this much of their driving
+  retry_spacing_m: 2
   # the search's prior towards the guess has this fraction of the window as sigma
   prior_window_fraction: 0.5
   # uncertainty of tracking's motion between two consecutive graph nodes

@@ -147,6 +147,8 @@ std::vector<Field> Fields(slam::SlamConfig* c) {
       Bind("loop_closure", "free_space_margin_m", &lc.free_space_margin_m, "... counting returns this far in front of the other's return on their bearing"),
       Bind("loop_closure", "wide_candidates", &lc.wide_candidates, "a wide window searches the submaps of this many candidates at most, nearest first"),
       Bind("loop_closure", "wide_candidate_spacing_m", &lc.wide_candidate_spacing_m, "... each this far at least from those taken"),
+      Bind("loop_closure", "retry_min_correction_m", &lc.retry_min_correction_m, "a closure that moves older nodes more than this has them search for loops again (0: off)"),
+      Bind("loop_closure", "retry_spacing_m", &lc.retry_spacing_m, "... one every this much of their driving"),
       Bind("loop_closure", "prior_window_fraction", &lc.prior_window_fraction, "the search's prior towards the guess has this fraction of the window as sigma"),
       Bind("loop_closure", "odometry_sigma_translation_m", &lc.odometry_sigma_translation_m, "uncertainty of tracking's motion between two consecutive graph nodes"),
       Bind("loop_closure", "odometry_sigma_rotation_rad", &lc.odometry_sigma_rotation_rad, "... its heading"),

@@ -64,7 +64,7 @@ void SyntheticOdometry(const common::Trajectory& reference, int draw, std::vecto
 /// With odometry_draw > 0 the log's odometry is drawn anew (SyntheticOdometry).
 LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loop_closure = true,
               const slam::LoopClosureConfig& loop_config = {}, size_t stride = 1, bool reversed = false,
-              int odometry_draw = 0) {
+              int odometry_draw = 0, bool shift_as_text = false) {
   const std::string dir = TSDSLAM_DATASETS_DIR;
   common::CarmenLog log = common::ReadCarmenLog(dir + "/" + name + ".clf");
   if (odometry_draw > 0) SyntheticOdometry(common::ReadTum(dir + "/" + name + ".ref.tum"), odometry_draw, &log.scans);
@@ -84,7 +84,17 @@ LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loo
     }
   }
   for (auto& scan : log.scans) {
-    if (scan.T_odom_sensor) scan.T_odom_sensor = T_shift * *scan.T_odom_sensor;
+    if (!scan.T_odom_sensor) continue;
+    if (!shift_as_text) {
+      scan.T_odom_sensor = T_shift * *scan.T_odom_sensor;
+      continue;
+    }
+    // As deploy/shifted-frames.sh writes it: each field moved, printed at 6 decimals, read back.
+    const slam::Pose2& p = *scan.T_odom_sensor;
+    const double c = std::cos(T_shift.theta), s = std::sin(T_shift.theta);
+    auto text = [](double v) { return std::round(v * 1e6) / 1e6; };
+    scan.T_odom_sensor = slam::Pose2{text(T_shift.x + c * p.x - s * p.y), text(T_shift.y + s * p.x + c * p.y),
+                                     slam::WrapAngle(text(p.theta + T_shift.theta))};
   }
   slam::SlamConfig config;
   config.loop_closure = loop_config;
@@ -154,8 +164,8 @@ TEST(Accuracy, Intel) {
 
 // ACES: long corridors seen end-on, a 150 m first loop. Measured: 0.0648 m, 0.52 deg (0.0770 m
 // before the final refinement), 35 loops closed (1.60 m without loop closure: most of its
-// relations are revisits). The unmoved log is one draw of a chaotic run: eleven of the twelve
-// frames of deploy/shifted-frames.sh score 0.0550 - 0.0663 m (mean 0.0615 m), hence the bound.
+// relations are revisits). The unmoved log is one draw of a chaotic run: the twelve frames of
+// deploy/shifted-frames.sh score 0.0584 - 0.0841 m (mean 0.0637 m), hence the bound.
 TEST(Accuracy, Aces) {
   const LogRun run = RunLog("aces");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
@@ -195,8 +205,8 @@ TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
   }
 }
 
-// Measured: 0.0566 m and 0.0591 m (base 0.0648 m); eleven of deploy/shifted-frames.sh's twelve
-// frames 0.0550 - 0.0663 m, the twelfth 1.54 m (README, Known gaps).
+// Measured: 0.0566 m and 0.0548 m (base 0.0648 m); deploy/shifted-frames.sh's twelve frames
+// 0.0584 - 0.0841 m (the twelfth, AcesFrameThatComesBackFarOff).
 TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
   const LogRun base = RunLog("aces");
   for (size_t k = 0; k < std::size(kShifts); ++k) {
@@ -208,24 +218,47 @@ TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
   }
 }
 
+// The twelfth frame of deploy/shifted-frames.sh: tracking comes back to the start of aces' first
+// loop 7 m off, beyond the widest window, and the loop closes only later, against the bottom
+// corridor, with a correction of metres. That leaves the middle of the loop 0.5 - 1 m from where
+// the first pass mapped it, too far for the final refinement's ICP. The nodes such a closure
+// moved more than 1 m search for loops again (loop_closure.retry_min_correction_m) and close
+// them. Measured: 0.0841 m; 1.54 m without the retry (as deploy/shifted-frames.sh writes the log;
+// moved in memory, without rounding, this frame scores 0.054 m either way).
+TEST(Accuracy, AcesFrameThatComesBackFarOff) {
+  const slam::Pose2 twelfth{0.002, -0.005, -0.0035};
+  const LogRun run = RunLog("aces", twelfth, true, {}, 1, false, 0, true);
+  slam::LoopClosureConfig no_retry;
+  no_retry.retry_min_correction_m = 0.0;
+  const LogRun without = RunLog("aces", twelfth, true, no_retry, 1, false, 0, true);
+  RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
+  RecordProperty("without_retry_m", std::to_string(without.errors.translation_mean_m));
+  EXPECT_EQ(run.errors.relations_matched, run.errors.relations_total);
+  EXPECT_LT(run.errors.translation_mean_m, 0.1);
+  EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
+  EXPECT_GT(without.errors.translation_mean_m, 0.5);
+}
+
 // The same logs with other draws of their synthetic odometry (SyntheticOdometry): a log of
 // another building comes with other odometry errors, and with them the drift around aces' 150 m
 // first loop differs by metres. Prints one line per draw (`ctest -R OtherOdometryDraws -V`).
-// Measured: intel draws 1 - 3 0.0455 - 0.0543 m; aces 7 of 10 draws 0.056 - 0.068 m, draws 9
-// and 10 0.23 and 0.29 m, draw 5 2.08 m (it comes back to the start of its first loop 8.5 m off,
-// beyond the widest window, 4.5 m). Without the free-space check, the several candidates of a
-// wide window and the windows sized through the graph (the test runs that too) 6 of 10 aces
-// draws score under 0.1 m: draws 5, 7, 9 and 10 at 2.09, 0.19, 2.18 and 0.83 m.
+// Measured: intel draws 1 - 3 0.0455 - 0.0543 m; aces 9 of 10 draws 0.056 - 0.068 m, draw 5
+// 2.09 m (it comes back to the start of its first loop 8.5 m off, beyond the widest window,
+// 4.5 m). Draws 9 and 10 scored 0.23 and 0.29 m before the retry of the nodes a closure moved
+// far (AcesFrameThatComesBackFarOff). Without the free-space check, the several candidates of a
+// wide window, the windows sized through the graph and the retry (the test runs that too) 6 of
+// 10 aces draws score under 0.1 m: draws 5, 7, 9 and 10 at 2.09, 0.19, 2.18 and 0.83 m.
 TEST(Accuracy, OtherOdometryDraws) {
   slam::LoopClosureConfig before;
   before.window_from_graph = false;
   before.wide_candidates = 1;
   before.max_free_space_conflict_ratio = 0.0;
+  before.retry_min_correction_m = 0.0;
   int aces_good = 0, aces_good_before = 0;
   for (int draw = 1; draw <= 10; ++draw) {
     const LogRun run = RunLog("aces", {}, true, {}, 1, false, draw);
     const LogRun old = RunLog("aces", {}, true, before, 1, false, draw);
-    std::printf("aces draw %d: %.4f m %.3f deg (without the three: %.4f m)\n", draw, run.errors.translation_mean_m,
+    std::printf("aces draw %d: %.4f m %.3f deg (without the four: %.4f m)\n", draw, run.errors.translation_mean_m,
                 run.errors.rotation_mean_deg, old.errors.translation_mean_m);
     if (run.errors.translation_mean_m < 0.1) ++aces_good;
     if (old.errors.translation_mean_m < 0.1) ++aces_good_before;
@@ -237,7 +270,7 @@ TEST(Accuracy, OtherOdometryDraws) {
   }
   RecordProperty("aces_draws_under_0_1_m", aces_good);
   RecordProperty("aces_draws_under_0_1_m_without", aces_good_before);
-  EXPECT_GE(aces_good, 7);
+  EXPECT_GE(aces_good, 9);
   EXPECT_LT(aces_good_before, aces_good);
 }
 
@@ -245,13 +278,16 @@ TEST(Accuracy, OtherOdometryDraws) {
 // first loop with more drift than the closure window's cap of 3 m and fails to register there;
 // a robot that failed to register twice since its last closure searches up to 4.5 m
 // (loop_closure.lost_max_window_translation_m), and windows sized by the driving through the
-// graph (window_from_graph) reach it too. Measured: 0.0874 m over the relations whose scans are
-// kept, 0.58 m with neither.
+// graph (window_from_graph) reach it too, as does the retry of the nodes a closure moved far.
+// Measured: 0.1184 m over the relations whose scans are kept (0.0874 m without the retry: its
+// closures are right, within 0.1 m of the reference, but the start area's revisits come out
+// worse), 0.58 m with none of the three.
 TEST(Accuracy, AcesEverySecondScanClosesItsFirstLoop) {
   const LogRun run = RunLog("aces", {}, true, {}, 2);
   slam::LoopClosureConfig narrow;
   narrow.lost_max_window_translation_m = 0.0;
   narrow.window_from_graph = false;
+  narrow.retry_min_correction_m = 0.0;
   const LogRun without = RunLog("aces", {}, true, narrow, 2);
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
   RecordProperty("without_wider_search_m", std::to_string(without.errors.translation_mean_m));

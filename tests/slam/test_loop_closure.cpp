@@ -156,7 +156,7 @@ TEST(LoopClosure, FreeSpaceConflictsTellAWallInsideObservedFreeSpace) {
 }
 
 // The loop closure's new settings are checked with the others.
-TEST(LoopClosure, FreeSpaceAndCandidateSettingsAreValidated) {
+TEST(LoopClosure, FreeSpaceCandidateAndRetrySettingsAreValidated) {
   LoopClosureConfig config;
   EXPECT_TRUE(config.validate().empty());
   config.max_free_space_conflict_ratio = -0.1;
@@ -164,6 +164,12 @@ TEST(LoopClosure, FreeSpaceAndCandidateSettingsAreValidated) {
   config = LoopClosureConfig{};
   config.wide_candidates = 0;
   EXPECT_NE(config.validate().find("wide_candidates"), std::string::npos);
+  config = LoopClosureConfig{};
+  config.retry_min_correction_m = -1.0;
+  EXPECT_NE(config.validate().find("retry_min_correction_m"), std::string::npos);
+  config = LoopClosureConfig{};
+  config.retry_spacing_m = std::nan("");
+  EXPECT_NE(config.validate().find("retry_spacing_m"), std::string::npos);
 }
 
 }  // namespace

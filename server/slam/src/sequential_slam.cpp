@@ -179,10 +179,18 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   if (self.travel_m - self.last_attempt_travel_m >= lc.attempt_every_m) {
     self.last_attempt_travel_m = self.travel_m;
     ScopedTimer timer(&stats_.loop_closure_s);
+    std::vector<Pose2> before;
+    if (lc.retry_min_correction_m > 0.0) {
+      before.reserve(static_cast<size_t>(graph_.nodeCount()));
+      for (int k = 0; k < graph_.nodeCount(); ++k) before.push_back(graph_.pose(k));
+    }
     if (tryCloseLoop(robot, node)) {
       result.loop_closed = true;
       self.last_closure_travel_m = self.travel_m;
       self.failed_since_closure = 0;
+      if (lc.retry_min_correction_m > 0.0) {
+        for (int k : movedNodes(before)) tryCloseLoop(nodes_[static_cast<size_t>(k)].robot, k, true);
+      }
       timer.stop();
       applyCorrections();
     }
@@ -190,14 +198,31 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   return result;
 }
 
-bool SequentialSlam::tryCloseLoop(int robot, int node) {
+std::vector<int> SequentialSlam::movedNodes(const std::vector<Pose2>& before) const {
+  const LoopClosureConfig& lc = config_.loop_closure;
+  std::vector<int> moved;
+  std::vector<double> last_taken_m(robots_.size(), -1e18);
+  for (size_t k = 0; k < before.size(); ++k) {
+    const Node& n = nodes_[k];
+    const double d = (graph_.pose(static_cast<int>(k)).translation() - before[k].translation()).norm();
+    if (d <= lc.retry_min_correction_m) continue;
+    double& last = last_taken_m[static_cast<size_t>(n.robot)];
+    if (n.travel_m - last < lc.retry_spacing_m) continue;
+    last = n.travel_m;
+    moved.push_back(static_cast<int>(k));
+  }
+  return moved;
+}
+
+bool SequentialSlam::tryCloseLoop(int robot, int node, bool retry) {
   const LoopClosureConfig& lc = config_.loop_closure;
   const Robot& self = robots_[static_cast<size_t>(robot)];
   const Node& me = nodes_[static_cast<size_t>(node)];
   const Pose2 T_map_guess = graph_.pose(node);
   // A robot that fails to register where the map is (back on mapped ground, more drift than the
   // cap) searches wider.
-  const bool lost = lc.lost_max_window_translation_m > 0.0 && self.failed_since_closure >= lc.lost_min_failed_registrations;
+  const bool lost = !retry && lc.lost_max_window_translation_m > 0.0 &&
+                    self.failed_since_closure >= lc.lost_min_failed_registrations;
   const double cap_m = lost ? std::max(lc.max_window_translation_m, lc.lost_max_window_translation_m) : lc.max_window_translation_m;
   // The drift between this node and an older one grows with the driving between them: since
   // the robot's last closure, or through the graph (a closed loop a shortcut).
@@ -215,9 +240,11 @@ bool SequentialSlam::tryCloseLoop(int robot, int node) {
   // The eligible older nodes near the guess, nearest first: the nearest is the candidate; a wide
   // window also takes the next nearest that lie apart from those taken.
   std::vector<std::pair<double, int>> eligible;
-  for (int k = 0; k < node; ++k) {
+  // Older nodes; a retry also takes the newer ones.
+  const int end = retry ? graph_.nodeCount() : node;
+  for (int k = 0; k < end; ++k) {
     const Node& other = nodes_[static_cast<size_t>(k)];
-    if (other.robot == robot && me.travel_m - other.travel_m < lc.min_travel_m) continue;
+    if (other.robot == robot && std::abs(me.travel_m - other.travel_m) < lc.min_travel_m) continue;
     const double d = (graph_.pose(k).translation() - T_map_guess.translation()).norm();
     if (d < lc.search_radius_m + window_to(k).translation_m) eligible.emplace_back(d, k);
   }
@@ -288,17 +315,20 @@ std::optional<SequentialSlam::LoopMatch> SequentialSlam::matchSubmap(int node, i
     clouds.emplace_back(&nodes_[static_cast<size_t>(k)].cloud, graph_.pose(k));
     submap_nodes.push_back(k);
   };
+  // (Never the node's own stretch of driving: a retry's candidate may be newer than the node.)
+  auto own_stretch = [&](const Node& n) {
+    return n.robot == me.robot && std::abs(me.travel_m - n.travel_m) < lc.min_travel_m;
+  };
   for (int k = candidate; k >= 0 && static_cast<int>(clouds.size()) < lc.submap_max_nodes; --k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
-    if (cand.travel_m - n.travel_m > lc.submap_half_travel_m) break;
+    if (cand.travel_m - n.travel_m > lc.submap_half_travel_m || own_stretch(n)) break;
     take(k);
   }
-  for (int k = candidate + 1; k < node && static_cast<int>(clouds.size()) < lc.submap_max_nodes; ++k) {
+  for (int k = candidate + 1; k < graph_.nodeCount() && static_cast<int>(clouds.size()) < lc.submap_max_nodes; ++k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
-    if (n.travel_m - cand.travel_m > lc.submap_half_travel_m) break;
-    if (n.robot == me.robot && me.travel_m - n.travel_m < lc.min_travel_m) break;
+    if (n.travel_m - cand.travel_m > lc.submap_half_travel_m || own_stretch(n)) break;
     take(k);
   }
 

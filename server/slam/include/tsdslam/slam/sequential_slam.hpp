@@ -102,7 +102,10 @@ class SequentialSlam {
     Pose2 T_map_sensor;  // where the match puts the node
     double score;        // correlative score, 0..1
   };
-  bool tryCloseLoop(int robot, int node);
+  // retry: an older node searching again after a correction moved it (never "lost").
+  bool tryCloseLoop(int robot, int node, bool retry = false);
+  // The older nodes a closure moved by more than retry_min_correction_m, one per retry_spacing_m.
+  std::vector<int> movedNodes(const std::vector<Pose2>& before) const;
   // Driving from node `from` to every node through the graph (a closed loop counts as none).
   std::vector<double> drivingThroughGraph(int from) const;
   std::optional<LoopMatch> matchSubmap(int node, int candidate, double window_m, double window_rad, bool wide) const;
