@@ -12,7 +12,8 @@
 # Usage: deploy/jammed/run-link.sh --rate RATE|none --loss PCT --out DIR [--profile radio|jammed|auto]
 #        [--duration S] [--name N] [--scenario FILE.yaml] [--burst BYTES] [--latency MS]
 #   --rate none   the unconstrained reference: loopback, no namespaces, no loss (--loss must be 0),
-#                 same profile and Cyclone settings otherwise
+#                 same profile and Cyclone settings otherwise (on lo: no multicast, participant
+#                 indices 0..40 as in deploy/loopback.xml)
 #   --profile     link_profile of server and robot and the Cyclone config deploy/PROFILE.xml
 #                 (default radio; auto = jammed below 128 kbit/s or above 10 % loss, else radio)
 #   --duration S  seconds of scans (default: the whole scenario, 40 s)

@@ -221,8 +221,9 @@ int main(int argc, char** argv) {
   std::printf("scans: %zu in %.2f s, %.1f scans/s\n", total, secs, total / std::max(secs, 1e-9));
   std::printf("registrations failed: %d\n", failed);
   const slam::SequentialSlamStats& stats = slam_system.stats();
-  std::printf("loop closure: %d nodes, %d attempts, %d loops closed, %d map rebuilds\n", stats.nodes,
-              stats.loop_attempts, stats.loops_closed, stats.map_rebuilds);
+  std::printf("loop closure: %d nodes, %d attempts, %d loops closed, %d map rebuilds; %d moved nodes retried, %d of them closed\n",
+              stats.nodes, stats.loop_attempts, stats.loops_closed, stats.map_rebuilds, stats.loop_retries,
+              stats.loops_closed_by_retry);
   std::printf("time: localize %.2f s, integrate %.2f s, loop closure %.2f s, map rebuilds %.2f s, refinement %.2f s\n",
               stats.localize_s, stats.integrate_s, stats.loop_closure_s, stats.rebuild_s, refine_secs);
   std::printf("refinement: %d of %d matches accepted, %.2f s%s\n", refined.pairs_matched, refined.pairs_tried,

@@ -165,7 +165,7 @@ TEST(Accuracy, Intel) {
 // ACES: long corridors seen end-on, a 150 m first loop. Measured: 0.0648 m, 0.52 deg (0.0770 m
 // before the final refinement), 35 loops closed (1.60 m without loop closure: most of its
 // relations are revisits). The unmoved log is one draw of a chaotic run: the twelve frames of
-// deploy/shifted-frames.sh score 0.0584 - 0.0841 m (mean 0.0637 m), hence the bound.
+// deploy/shifted-frames.sh score 0.0550 - 0.0839 m (mean 0.0634 m), hence the bound.
 TEST(Accuracy, Aces) {
   const LogRun run = RunLog("aces");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
@@ -205,8 +205,9 @@ TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
   }
 }
 
-// Measured: 0.0566 m and 0.0548 m (base 0.0648 m); deploy/shifted-frames.sh's twelve frames
-// 0.0584 - 0.0841 m (the twelfth, AcesFrameThatComesBackFarOff).
+// Measured: 0.0566 m and 0.0591 m (base 0.0648 m); deploy/shifted-frames.sh's twelve frames
+// 0.0550 - 0.0839 m (the twelfth, AcesFrameThatComesBackFarOff); the script writes each moved log
+// as text at 6 decimals, the test moves it in memory, so the same frame can score differently.
 TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
   const LogRun base = RunLog("aces");
   for (size_t k = 0; k < std::size(kShifts); ++k) {
@@ -223,7 +224,7 @@ TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
 // corridor, with a correction of metres. That leaves the middle of the loop 0.5 - 1 m from where
 // the first pass mapped it, too far for the final refinement's ICP. The nodes such a closure
 // moved more than 1 m search for loops again (loop_closure.retry_min_correction_m) and close
-// them. Measured: 0.0841 m; 1.54 m without the retry (as deploy/shifted-frames.sh writes the log;
+// them. Measured: 0.0839 m; 1.54 m without the retry (as deploy/shifted-frames.sh writes the log;
 // moved in memory, without rounding, this frame scores 0.054 m either way).
 TEST(Accuracy, AcesFrameThatComesBackFarOff) {
   const slam::Pose2 twelfth{0.002, -0.005, -0.0035};
@@ -278,10 +279,10 @@ TEST(Accuracy, OtherOdometryDraws) {
 // first loop with more drift than the closure window's cap of 3 m and fails to register there;
 // a robot that failed to register twice since its last closure searches up to 4.5 m
 // (loop_closure.lost_max_window_translation_m), and windows sized by the driving through the
-// graph (window_from_graph) reach it too, as does the retry of the nodes a closure moved far.
-// Measured: 0.1184 m over the relations whose scans are kept (0.0874 m without the retry: its
-// closures are right, within 0.1 m of the reference, but the start area's revisits come out
-// worse), 0.58 m with none of the three.
+// graph (window_from_graph) reach it too. Measured: 0.0955 m over the relations whose scans are
+// kept (0.0874 m without the retry of the nodes a closure moved far, whose 13 closures here are
+// right, within 0.1 m of the reference), 0.58 m with the wider search, the graph-sized windows
+// and the retry all off.
 TEST(Accuracy, AcesEverySecondScanClosesItsFirstLoop) {
   const LogRun run = RunLog("aces", {}, true, {}, 2);
   slam::LoopClosureConfig narrow;

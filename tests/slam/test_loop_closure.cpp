@@ -168,6 +168,8 @@ TEST(LoopClosure, FreeSpaceCandidateAndRetrySettingsAreValidated) {
   config.retry_min_correction_m = -1.0;
   EXPECT_NE(config.validate().find("retry_min_correction_m"), std::string::npos);
   config = LoopClosureConfig{};
+  config.retry_spacing_m = 0.0;  // would retry every moved node
+  EXPECT_NE(config.validate().find("retry_spacing_m"), std::string::npos);
   config.retry_spacing_m = std::nan("");
   EXPECT_NE(config.validate().find("retry_spacing_m"), std::string::npos);
 }

@@ -41,8 +41,8 @@ std::string LoopClosureConfig::validate() const {
     why << "max_free_space_conflict_ratio and free_space_margin_m must be >= 0";
   else if (wide_candidates < 1 || !(wide_candidate_spacing_m >= 0.0))
     why << "wide_candidates must be >= 1 and wide_candidate_spacing_m >= 0";
-  else if (!(retry_min_correction_m >= 0.0 && retry_spacing_m >= 0.0))
-    why << "retry_min_correction_m and retry_spacing_m must be >= 0";
+  else if (!(retry_min_correction_m >= 0.0 && retry_spacing_m > 0.0))
+    why << "retry_min_correction_m must be >= 0 and retry_spacing_m positive";
   return why.str();
 }
 

@@ -179,8 +179,11 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   if (self.travel_m - self.last_attempt_travel_m >= lc.attempt_every_m) {
     self.last_attempt_travel_m = self.travel_m;
     ScopedTimer timer(&stats_.loop_closure_s);
+    // The retry sizes its windows through the graph (the driving since a robot's last closure
+    // says nothing about an older node).
+    const bool retry = lc.retry_min_correction_m > 0.0 && lc.window_from_graph;
     std::vector<Pose2> before;
-    if (lc.retry_min_correction_m > 0.0) {
+    if (retry) {
       before.reserve(static_cast<size_t>(graph_.nodeCount()));
       for (int k = 0; k < graph_.nodeCount(); ++k) before.push_back(graph_.pose(k));
     }
@@ -188,8 +191,11 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
       result.loop_closed = true;
       self.last_closure_travel_m = self.travel_m;
       self.failed_since_closure = 0;
-      if (lc.retry_min_correction_m > 0.0) {
-        for (int k : movedNodes(before)) tryCloseLoop(nodes_[static_cast<size_t>(k)].robot, k, true);
+      if (retry) {
+        for (int k : movedNodes(before, node)) {
+          ++stats_.loop_retries;
+          if (tryCloseLoop(nodes_[static_cast<size_t>(k)].robot, k, true)) ++stats_.loops_closed_by_retry;
+        }
       }
       timer.stop();
       applyCorrections();
@@ -198,12 +204,15 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   return result;
 }
 
-std::vector<int> SequentialSlam::movedNodes(const std::vector<Pose2>& before) const {
+std::vector<int> SequentialSlam::movedNodes(const std::vector<Pose2>& before, int closing) const {
   const LoopClosureConfig& lc = config_.loop_closure;
+  const Node& closer = nodes_[static_cast<size_t>(closing)];
   std::vector<int> moved;
   std::vector<double> last_taken_m(robots_.size(), -1e18);
   for (size_t k = 0; k < before.size(); ++k) {
     const Node& n = nodes_[k];
+    // Not the closing node's own stretch: it has just been matched.
+    if (n.robot == closer.robot && std::abs(n.travel_m - closer.travel_m) < lc.min_travel_m) continue;
     const double d = (graph_.pose(static_cast<int>(k)).translation() - before[k].translation()).norm();
     if (d <= lc.retry_min_correction_m) continue;
     double& last = last_taken_m[static_cast<size_t>(n.robot)];
@@ -244,7 +253,7 @@ bool SequentialSlam::tryCloseLoop(int robot, int node, bool retry) {
   const int end = retry ? graph_.nodeCount() : node;
   for (int k = 0; k < end; ++k) {
     const Node& other = nodes_[static_cast<size_t>(k)];
-    if (other.robot == robot && std::abs(me.travel_m - other.travel_m) < lc.min_travel_m) continue;
+    if (k == node || (other.robot == robot && std::abs(me.travel_m - other.travel_m) < lc.min_travel_m)) continue;
     const double d = (graph_.pose(k).translation() - T_map_guess.translation()).norm();
     if (d < lc.search_radius_m + window_to(k).translation_m) eligible.emplace_back(d, k);
   }
@@ -322,13 +331,13 @@ std::optional<SequentialSlam::LoopMatch> SequentialSlam::matchSubmap(int node, i
   for (int k = candidate; k >= 0 && static_cast<int>(clouds.size()) < lc.submap_max_nodes; --k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
-    if (cand.travel_m - n.travel_m > lc.submap_half_travel_m || own_stretch(n)) break;
+    if (k == node || cand.travel_m - n.travel_m > lc.submap_half_travel_m || own_stretch(n)) break;
     take(k);
   }
   for (int k = candidate + 1; k < graph_.nodeCount() && static_cast<int>(clouds.size()) < lc.submap_max_nodes; ++k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
-    if (n.travel_m - cand.travel_m > lc.submap_half_travel_m || own_stretch(n)) break;
+    if (k == node || n.travel_m - cand.travel_m > lc.submap_half_travel_m || own_stretch(n)) break;
     take(k);
   }
 

@@ -102,7 +102,7 @@ struct LoopClosureConfig {
   /// one every retry_spacing_m of their driving: the middle of a long loop, pulled near its true
   /// place, can then meet the map it crossed before (its own attempts there were out of reach).
   double retry_min_correction_m = 1.0;
-  double retry_spacing_m = 2.0;
+  double retry_spacing_m = 2.0;  // > 0; the retry needs window_from_graph
   /// Prior of the search towards the guess: this fraction of the window as sigma.
   double prior_window_fraction = 0.5;
   /// Uncertainty of the edges: tracking's relative motion per node step, and a loop match.

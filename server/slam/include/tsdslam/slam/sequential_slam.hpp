@@ -39,6 +39,8 @@ struct SequentialSlamStats {
   int nodes = 0;
   int loop_attempts = 0;
   int loops_closed = 0;
+  int loop_retries = 0;  // nodes that searched again after a closure moved them far
+  int loops_closed_by_retry = 0;  // of loops_closed (their attempts are in loop_attempts)
   int map_rebuilds = 0;
   // Where the time went (steady clock, seconds): tracking, integrating new scans (and making
   // their graph nodes), searching for and closing loops (with the graph optimizations),
@@ -104,8 +106,9 @@ class SequentialSlam {
   };
   // retry: an older node searching again after a correction moved it (never "lost").
   bool tryCloseLoop(int robot, int node, bool retry = false);
-  // The older nodes a closure moved by more than retry_min_correction_m, one per retry_spacing_m.
-  std::vector<int> movedNodes(const std::vector<Pose2>& before) const;
+  // The nodes a closure (by node `closing`) moved more than retry_min_correction_m, one per
+  // retry_spacing_m of each robot's driving, not the closing node's own stretch.
+  std::vector<int> movedNodes(const std::vector<Pose2>& before, int closing) const;
   // Driving from node `from` to every node through the graph (a closed loop counts as none).
   std::vector<double> drivingThroughGraph(int from) const;
   std::optional<LoopMatch> matchSubmap(int node, int candidate, double window_m, double window_rad, bool wide) const;
