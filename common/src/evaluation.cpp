@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iterator>
 #include <limits>
+#include <string>
+#include <stdexcept>
 #include <tuple>
 #include <utility>
 
@@ -101,6 +104,24 @@ std::vector<Relation> ReadRelations(const std::string& path) {
     relations.push_back({v[0], v[1], slam::Pose2{v[2], v[3], slam::WrapAngle(v[7])}});
   }
   return relations;
+}
+
+void WriteRelations(const std::string& path, const std::vector<Relation>& relations) {
+  std::string contents;
+  char line[256];
+  for (size_t i = 0; i < relations.size(); ++i) {
+    const Relation& r = relations[i];
+    if (!std::isfinite(r.stamp1_s) || !std::isfinite(r.stamp2_s) || !r.T_1_2.isFinite()) {
+      throw std::invalid_argument("WriteRelations '" + path + "': relation " + std::to_string(i) + " is not finite");
+    }
+    const int length = std::snprintf(line, sizeof(line), "%.6f %.6f %.6f %.6f 0 0 0 %.9f\n", r.stamp1_s, r.stamp2_s,
+                                     r.T_1_2.x, r.T_1_2.y, slam::WrapAngle(r.T_1_2.theta));
+    if (length < 0 || length >= static_cast<int>(sizeof(line))) {
+      throw std::invalid_argument("WriteRelations '" + path + "': relation " + std::to_string(i) + " too large to format");
+    }
+    contents.append(line, static_cast<size_t>(length));
+  }
+  WriteFileAtomically(path, contents);
 }
 
 RelationErrors EvaluateRelations(const Trajectory& estimate, const std::vector<Relation>& relations,

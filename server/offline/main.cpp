@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -14,6 +15,7 @@
 
 #include "tsdslam/common/carmen_log.hpp"
 #include "tsdslam/common/config.hpp"
+#include "tsdslam/common/evaluation.hpp"
 #include "tsdslam/common/map_io.hpp"
 #include "tsdslam/common/trajectory_io.hpp"
 #include "tsdslam/slam/occupancy.hpp"
@@ -23,6 +25,17 @@ namespace {
 
 using namespace tsdslam;
 using Clock = std::chrono::steady_clock;
+
+// PREFIX.rel: every loop closed during the run; PREFIX.retry.rel: those found by retried nodes.
+void WriteLoops(const std::string& prefix, const std::vector<slam::SequentialSlam::LoopClosure>& loops) {
+  std::vector<common::Relation> all, retried;
+  for (const auto& l : loops) {
+    all.push_back({l.candidate_stamp_s, l.node_stamp_s, l.T_candidate_node});
+    if (l.retry) retried.push_back(all.back());
+  }
+  common::WriteRelations(prefix + ".rel", all);
+  common::WriteRelations(prefix + ".retry.rel", retried);
+}
 
 double PeakMemoryMiB() {
   rusage usage{};
@@ -56,13 +69,17 @@ int main(int argc, char** argv) {
       "first pose of its log. With one log the trajectory goes to --trajectory; with several,\n"
       "robot NAME (its log's file name without extension) goes to OUT-STEM.NAME.tum."};
   std::vector<std::string> logs;
-  std::string trajectory_path, map_prefix, config_path, diagnostics_path;
+  std::string trajectory_path, map_prefix, config_path, diagnostics_path, loops_prefix;
   bool no_odom = false, dump_config = false, quiet = false, loop_closure = false, no_loop_closure = false,
        no_refine = false;
   app.add_option("--log", logs, "CARMEN log (repeat for several robots)");
   app.add_option("--trajectory", trajectory_path, "output TUM trajectory: one pose per scan at its ipc_timestamp");
   app.add_option("--map", map_prefix, "write PREFIX.pgm + PREFIX.yaml (map_server) and PREFIX.png (trajectories drawn)");
   app.add_option("--config", config_path, "YAML settings (see deploy/tsdslam.yaml); missing keys keep defaults");
+  app.add_option("--loops", loops_prefix,
+                 "write the loops closed during the run as relations (the datasets' .rel format): PREFIX.rel all, "
+                 "PREFIX.retry.rel those found by retried nodes; tsdslam-eval REF.tum PREFIX.rel scores them "
+                 "against a reference (one log: the stamps name its scans)");
   app.add_option("--diagnostics", diagnostics_path, "write one CSV row per scan: registration figures, search and correction sizes");
   app.add_flag("--no-odom", no_odom, "ignore the odometry in the logs (correlative search instead)");
   app.add_flag("--loop-closure", loop_closure, "close loops (the default; kept for older scripts)");
@@ -212,6 +229,7 @@ int main(int argc, char** argv) {
       }
       common::WriteMapPng(map_prefix + ".png", occupancy, drawn);
     }
+    if (!loops_prefix.empty()) WriteLoops(loops_prefix, slam_system.loopClosures());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
@@ -221,9 +239,10 @@ int main(int argc, char** argv) {
   std::printf("scans: %zu in %.2f s, %.1f scans/s\n", total, secs, total / std::max(secs, 1e-9));
   std::printf("registrations failed: %d\n", failed);
   const slam::SequentialSlamStats& stats = slam_system.stats();
-  std::printf("loop closure: %d nodes, %d attempts, %d loops closed, %d map rebuilds; %d moved nodes retried, %d of them closed\n",
-              stats.nodes, stats.loop_attempts, stats.loops_closed, stats.map_rebuilds, stats.loop_retries,
-              stats.loops_closed_by_retry);
+  const auto& loops = slam_system.loopClosures();
+  const long by_retry = std::count_if(loops.begin(), loops.end(), [](const auto& l) { return l.retry; });
+  std::printf("loop closure: %d nodes, %d attempts, %d loops closed, %d map rebuilds; %d moved nodes retried, %ld of them closed\n",
+              stats.nodes, stats.loop_attempts, stats.loops_closed, stats.map_rebuilds, stats.loop_retries, by_retry);
   std::printf("time: localize %.2f s, integrate %.2f s, loop closure %.2f s, map rebuilds %.2f s, refinement %.2f s\n",
               stats.localize_s, stats.integrate_s, stats.loop_closure_s, stats.rebuild_s, refine_secs);
   std::printf("refinement: %d of %d matches accepted, %.2f s%s\n", refined.pairs_matched, refined.pairs_tried,

@@ -281,8 +281,8 @@ TEST(Accuracy, OtherOdometryDraws) {
 // (loop_closure.lost_max_window_translation_m), and windows sized by the driving through the
 // graph (window_from_graph) reach it too. Measured: 0.0955 m over the relations whose scans are
 // kept (0.0874 m without the retry of the nodes a closure moved far, whose 13 closures here are
-// right, within 0.1 m of the reference), 0.58 m with the wider search, the graph-sized windows
-// and the retry all off.
+// right: 0.0362 m off the reference on average, tsdslam-offline --loops, README), 0.58 m with the
+// wider search, the graph-sized windows and the retry all off.
 TEST(Accuracy, AcesEverySecondScanClosesItsFirstLoop) {
   const LogRun run = RunLog("aces", {}, true, {}, 2);
   slam::LoopClosureConfig narrow;

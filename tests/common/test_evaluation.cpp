@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdio>
+#include <stdexcept>
 #include <cmath>
 #include <random>
 #include <string>
@@ -203,6 +207,30 @@ TEST(SplitRelationsByKind, ConsecutiveTenApartAndRevisits) {
   ASSERT_EQ(kinds.ten_apart.size(), 1u);
   EXPECT_EQ(kinds.revisits.size(), 2u);  // the relation at 500 s matches no pose
   EXPECT_DOUBLE_EQ(kinds.ten_apart[0].stamp1_s, 103.0);
+}
+
+// Written relations read back to the format's precision (6 decimals, headings to 1e-9 rad);
+// a relation read back scores a trajectory exactly as the one written.
+TEST(WriteRelations, RoundTripsAndRefusesNonFinite) {
+  const Trajectory truth = TruthTrajectory();
+  const std::vector<Relation> written = {PerturbedRelation(truth, 0, 1, {0.1, -0.2}, 0.01),
+                                         PerturbedRelation(truth, 1, 2, {0.0, 0.0}, 0.0)};
+  const std::string path = ::testing::TempDir() + "/tsdslam-relations-" + std::to_string(getpid()) + ".rel";
+  WriteRelations(path, written);
+  const std::vector<Relation> read = ReadRelations(path);
+  ASSERT_EQ(read.size(), written.size());
+  for (size_t k = 0; k < read.size(); ++k) {
+    EXPECT_NEAR(read[k].stamp1_s, written[k].stamp1_s, 1e-6);
+    EXPECT_NEAR(read[k].stamp2_s, written[k].stamp2_s, 1e-6);
+    EXPECT_NEAR(read[k].T_1_2.x, written[k].T_1_2.x, 1e-6);
+    EXPECT_NEAR(read[k].T_1_2.y, written[k].T_1_2.y, 1e-6);
+    EXPECT_NEAR(read[k].T_1_2.theta, written[k].T_1_2.theta, 1e-9);
+  }
+  const RelationErrors errors = EvaluateRelations(truth, read);
+  EXPECT_EQ(errors.relations_matched, 2);
+  EXPECT_NEAR(errors.translation_mean_m, 0.5 * std::hypot(0.1, 0.2), 1e-6);
+  EXPECT_THROW(WriteRelations(path, {{0.0, 1.0, slam::Pose2{std::nan(""), 0.0, 0.0}}}), std::invalid_argument);
+  std::remove(path.c_str());
 }
 
 }  // namespace

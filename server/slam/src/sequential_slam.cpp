@@ -194,7 +194,7 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
       if (retry) {
         for (int k : movedNodes(before, node)) {
           ++stats_.loop_retries;
-          if (tryCloseLoop(nodes_[static_cast<size_t>(k)].robot, k, true)) ++stats_.loops_closed_by_retry;
+          tryCloseLoop(nodes_[static_cast<size_t>(k)].robot, k, true);
         }
       }
       timer.stop();
@@ -204,6 +204,10 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   return result;
 }
 
+bool SequentialSlam::sameStretch(const Node& a, const Node& b) const {
+  return a.robot == b.robot && std::abs(a.travel_m - b.travel_m) < config_.loop_closure.min_travel_m;
+}
+
 std::vector<int> SequentialSlam::movedNodes(const std::vector<Pose2>& before, int closing) const {
   const LoopClosureConfig& lc = config_.loop_closure;
   const Node& closer = nodes_[static_cast<size_t>(closing)];
@@ -211,8 +215,7 @@ std::vector<int> SequentialSlam::movedNodes(const std::vector<Pose2>& before, in
   std::vector<double> last_taken_m(robots_.size(), -1e18);
   for (size_t k = 0; k < before.size(); ++k) {
     const Node& n = nodes_[k];
-    // Not the closing node's own stretch: it has just been matched.
-    if (n.robot == closer.robot && std::abs(n.travel_m - closer.travel_m) < lc.min_travel_m) continue;
+    if (sameStretch(n, closer)) continue;  // it has just been matched
     const double d = (graph_.pose(static_cast<int>(k)).translation() - before[k].translation()).norm();
     if (d <= lc.retry_min_correction_m) continue;
     double& last = last_taken_m[static_cast<size_t>(n.robot)];
@@ -253,7 +256,7 @@ bool SequentialSlam::tryCloseLoop(int robot, int node, bool retry) {
   const int end = retry ? graph_.nodeCount() : node;
   for (int k = 0; k < end; ++k) {
     const Node& other = nodes_[static_cast<size_t>(k)];
-    if (k == node || (other.robot == robot && std::abs(me.travel_m - other.travel_m) < lc.min_travel_m)) continue;
+    if (k == node || sameStretch(other, me)) continue;
     const double d = (graph_.pose(k).translation() - T_map_guess.translation()).norm();
     if (d < lc.search_radius_m + window_to(k).translation_m) eligible.emplace_back(d, k);
   }
@@ -281,8 +284,10 @@ bool SequentialSlam::tryCloseLoop(int robot, int node, bool retry) {
     if (match && (!best || match->score > best->score)) best = match;
   }
   if (!best) return false;
-  graph_.addEdge({best->candidate, node, Between(graph_.pose(best->candidate), best->T_map_sensor),
+  const Pose2 T_candidate_node = Between(graph_.pose(best->candidate), best->T_map_sensor);
+  graph_.addEdge({best->candidate, node, T_candidate_node,
                   DiagonalInformation(lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad), lc.loop_robust_scale});
+  loop_closures_.push_back({nodes_[static_cast<size_t>(best->candidate)].scan.stamp_s, me.scan.stamp_s, T_candidate_node, retry});
   graph_.optimize(PoseGraphOptimizeConfig{});
   links_[static_cast<size_t>(best->candidate)].emplace_back(node, 0.0);
   links_[static_cast<size_t>(node)].emplace_back(best->candidate, 0.0);
@@ -325,19 +330,16 @@ std::optional<SequentialSlam::LoopMatch> SequentialSlam::matchSubmap(int node, i
     submap_nodes.push_back(k);
   };
   // (Never the node's own stretch of driving: a retry's candidate may be newer than the node.)
-  auto own_stretch = [&](const Node& n) {
-    return n.robot == me.robot && std::abs(me.travel_m - n.travel_m) < lc.min_travel_m;
-  };
   for (int k = candidate; k >= 0 && static_cast<int>(clouds.size()) < lc.submap_max_nodes; --k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
-    if (k == node || cand.travel_m - n.travel_m > lc.submap_half_travel_m || own_stretch(n)) break;
+    if (k == node || cand.travel_m - n.travel_m > lc.submap_half_travel_m || sameStretch(n, me)) break;
     take(k);
   }
   for (int k = candidate + 1; k < graph_.nodeCount() && static_cast<int>(clouds.size()) < lc.submap_max_nodes; ++k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
-    if (k == node || n.travel_m - cand.travel_m > lc.submap_half_travel_m || own_stretch(n)) break;
+    if (k == node || n.travel_m - cand.travel_m > lc.submap_half_travel_m || sameStretch(n, me)) break;
     take(k);
   }
 

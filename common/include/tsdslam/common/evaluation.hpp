@@ -21,6 +21,8 @@ struct Relation {
 /// Reads a relations file (`stamp1 stamp2 dx dy dz droll dpitch dyaw`, radians; dz, droll and
 /// dpitch are ignored in 2D). Throws std::runtime_error naming the file and line on bad input.
 std::vector<Relation> ReadRelations(const std::string& path);
+/// Writes relations in that format (dz, droll, dpitch 0), atomically; throws on non-finite values.
+void WriteRelations(const std::string& path, const std::vector<Relation>& relations);
 
 /// Relation errors over the matched relations; population standard deviations (divide by N).
 /// All figures are zero when no relation matched.

@@ -40,7 +40,6 @@ struct SequentialSlamStats {
   int loop_attempts = 0;
   int loops_closed = 0;
   int loop_retries = 0;  // nodes that searched again after a closure moved them far
-  int loops_closed_by_retry = 0;  // of loops_closed (their attempts are in loop_attempts)
   int map_rebuilds = 0;
   // Where the time went (steady clock, seconds): tracking, integrating new scans (and making
   // their graph nodes), searching for and closing loops (with the graph optimizations),
@@ -76,6 +75,16 @@ class SequentialSlam {
   int robotCount() const { return static_cast<int>(robots_.size()); }
   const SequentialSlamStats& stats() const { return stats_; }
 
+  /// A loop closed during the run: the match of the node's scan against the submap around the
+  /// candidate, as the relative pose of the node in the candidate's frame (what the loop edge
+  /// measures), with both scans' stamps.
+  struct LoopClosure {
+    double candidate_stamp_s, node_stamp_s;
+    Pose2 T_candidate_node;
+    bool retry;  // found by a node a closure moved far (loop_closure.retry_min_correction_m)
+  };
+  const std::vector<LoopClosure>& loopClosures() const { return loop_closures_; }
+
  private:
   struct Robot {
     explicit Robot(Localizer l) : localizer(std::move(l)) {}
@@ -104,6 +113,8 @@ class SequentialSlam {
     Pose2 T_map_sensor;  // where the match puts the node
     double score;        // correlative score, 0..1
   };
+  // Nodes a and b lie on one robot's path less than min_travel_m apart (no loop between them).
+  bool sameStretch(const Node& a, const Node& b) const;
   // retry: an older node searching again after a correction moved it (never "lost").
   bool tryCloseLoop(int robot, int node, bool retry = false);
   // The nodes a closure (by node `closing`) moved more than retry_min_correction_m, one per
@@ -133,6 +144,7 @@ class SequentialSlam {
   // moves this instead of rebuilding the map.
   Pose2 T_map_grid_ = Pose2::Identity();
   SequentialSlamStats stats_;
+  std::vector<LoopClosure> loop_closures_;
   bool refined_ = false;
 };
 
