@@ -254,6 +254,8 @@ loop_closure:
   loop_sigma_translation_m: 0.05
   # ... its heading
   loop_sigma_rotation_rad: 0.01
+  # a match whose weakest direction has less than this fraction of its strongest's point information keeps only that fraction of the loop edge's information along it (corridors; 0: off)
+  weak_direction_ratio: 0.05
   # Cauchy kernel scale of loop edges in sigmas (0: plain least squares)
   loop_robust_scale: 3
   # rebuild the map when a correction moved some pose more than this ...

@@ -1,15 +1,17 @@
 #!/bin/bash
-# Robustness of the core to where the map's cells fall: replays a CARMEN log (FLASER lines) with
-# its whole frame (pose and odometry fields) moved by a few millimetres and milliradians, which
-# leaves every relation unchanged, and scores each run.
+# Robustness of the core to where the map's cells fall: replays a CARMEN log (FLASER or
+# ROBOTLASER1 lines) with its whole frame (pose and odometry fields) moved by a few millimetres
+# and milliradians, which leaves every relation unchanged, and scores each run.
 # usage: deploy/shifted-frames.sh NAME [--frames N] [tsdslam-offline options]   e.g. intel --no-loop-closure
-#   NAME: a log in ../shared/datasets with NAME.clf and NAME.rel
+#   NAME: a log in ../shared/datasets with NAME.clf, scored against NAME.rel; a log without .rel
+#         (csail-raw) is scored against the unmoved frame's own trajectory instead (its consecutive
+#         and ten-apart relations): how far the moved frames' runs disagree with it
 #   --frames N: the first N of 12 frames (default 4: unmoved and three moved ones)
 # Prints one line per frame (the shift, the mean translational (m) and rotational (deg) error),
 # then the mean and largest error over the frames and how many scored above 0.1 m.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-[ $# -ge 1 ] && [ "$1" != --help ] && [ "$1" != -h ] || { sed -n 2,9p "$0" | sed 's/^# \{0,1\}//'; exit 0; }
+[ $# -ge 1 ] && [ "$1" != --help ] && [ "$1" != -h ] || { sed -n 2,12p "$0" | sed 's/^# \{0,1\}//'; exit 0; }
 name=$1; shift
 count=4
 if [ "${1:-}" = --frames ]; then
@@ -17,7 +19,8 @@ if [ "${1:-}" = --frames ]; then
   [[ "$count" =~ ^[0-9]+$ ]] && [ "$count" -ge 1 ] && [ "$count" -le 12 ] || { echo "shifted-frames.sh: --frames takes 1 to 12" >&2; exit 2; }
 fi
 data=../shared/datasets
-[ -f "$data/$name.clf" ] && [ -f "$data/$name.rel" ] || { echo "shifted-frames.sh: no $data/$name.clf / .rel" >&2; exit 2; }
+[ -f "$data/$name.clf" ] || { echo "shifted-frames.sh: no $data/$name.clf" >&2; exit 2; }
+relations=$data/$name.rel
 bin=${TSDSLAM_BIN_DIR:-build/bin}
 dir=$(mktemp -d); trap 'rm -rf "$dir"' EXIT
 # The frames: unmoved, then eleven of a few mm and mrad (x m, y m, theta rad).
@@ -30,9 +33,20 @@ for i in $(seq 0 $((count - 1))); do
   awk -v sx="$sx" -v sy="$sy" -v st="$st" '
     function tf(k) { x = $k; y = $(k + 1); $k = sprintf("%.6f", sx + cos(st) * x - sin(st) * y);
                      $(k + 1) = sprintf("%.6f", sy + sin(st) * x + cos(st) * y); $(k + 2) = sprintf("%.6f", $(k + 2) + st) }
-    $1 == "FLASER" { k = 3 + $2; tf(k); tf(k + 3) } { print }' "$data/$name.clf" > "$dir/$i.clf"
+    $1 == "FLASER" { k = 3 + $2; tf(k); tf(k + 3) }
+    $1 == "ROBOTLASER1" { k = 11 + $9 + $(10 + $9); tf(k); tf(k + 3) } { print }' "$data/$name.clf" > "$dir/$i.clf"
   "$bin/tsdslam-offline" --log "$dir/$i.clf" --trajectory "$dir/$i.tum" --quiet "$@" > "$dir/$i.log"
-  line=$("$bin/tsdslam-eval" "$dir/$i.tum" "$data/$name.rel" |
+  if [ "$i" = 0 ] && [ ! -f "$relations" ]; then
+    # The unmoved run's own relations: each pose in the frame of the one 1 and 10 scans before.
+    relations=$dir/unmoved.rel
+    awk 'BEGIN { n = 0 } !/^#/ && NF >= 8 { t[n] = $1; x[n] = $2; y[n] = $3; a[n] = 2 * atan2($7, $8); n++ }
+      END { for (i = 0; i < n; i++) for (g = 1; g <= 10; g += 9) if (i + g < n) { j = i + g
+              dx = x[j] - x[i]; dy = y[j] - y[i]; c = cos(a[i]); s = sin(a[i]); d = a[j] - a[i]
+              while (d > 3.14159265358979) d -= 6.28318530717959; while (d < -3.14159265358979) d += 6.28318530717959
+              printf "%.6f %.6f %.6f %.6f 0 0 0 %.6f\n", t[i], t[j], c * dx + s * dy, -s * dx + c * dy, d } }' \
+      "$dir/0.tum" > "$relations"
+  fi
+  line=$("$bin/tsdslam-eval" "$dir/$i.tum" "$relations" |
     awk -v f="${frames[$i]}" '/translation/ { t = $3 } /rotation/ { r = $3 } END { printf "frame %-22s %s m  %s deg\n", f, t, r }')
   echo "$line"
   scores+=("$(echo "$line" | awk '{ print $(NF - 3) }')")

@@ -154,6 +154,7 @@ std::vector<Field> Fields(slam::SlamConfig* c) {
       Bind("loop_closure", "odometry_sigma_rotation_rad", &lc.odometry_sigma_rotation_rad, "... its heading"),
       Bind("loop_closure", "loop_sigma_translation_m", &lc.loop_sigma_translation_m, "uncertainty of a loop match"),
       Bind("loop_closure", "loop_sigma_rotation_rad", &lc.loop_sigma_rotation_rad, "... its heading"),
+      Bind("loop_closure", "weak_direction_ratio", &lc.weak_direction_ratio, "a match whose weakest direction has less than this fraction of its strongest's point information keeps only that fraction of the loop edge's information along it (corridors; 0: off)"),
       Bind("loop_closure", "loop_robust_scale", &lc.loop_robust_scale, "Cauchy kernel scale of loop edges in sigmas (0: plain least squares)"),
       Bind("loop_closure", "rebuild_min_correction_m", &lc.rebuild_min_correction_m, "rebuild the map when a correction moved some pose more than this ..."),
       Bind("loop_closure", "rebuild_min_correction_rad", &lc.rebuild_min_correction_rad, "... or turned it more than this"),

@@ -125,9 +125,9 @@ LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loo
 // The frames of the shifted-frame tests (deploy/shifted-frames.sh uses the same among its twelve).
 const slam::Pose2 kShifts[] = {{0.003, -0.002, 0.002}, {-0.004, 0.005, -0.004}};
 
-// Measured: 0.0455 m, 0.57 deg (0.0463 m before the final refinement); 14 map
+// Measured: 0.0449 m, 0.57 deg (0.0457 m before the final refinement); 13 map
 // rebuilds during the run (corrections that move the map around the robot rigidly move the
-// grid's frame instead); 4,884 refinement matches.
+// grid's frame instead); 4,880 refinement matches.
 TEST(Accuracy, Intel) {
   const LogRun run = RunLog("intel");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
@@ -190,8 +190,8 @@ TEST(Accuracy, IntelTrackingOnly) {
 
 // The same log with its frame moved by a few millimetres and a fraction of a degree must score
 // about the same: the result must not hinge on where the map's cells happen to fall.
-// Measured: 0.0522 m and 0.0460 m (base 0.0455 m); over deploy/shifted-frames.sh's twelve frames
-// 0.0448 - 0.0516 m, mean 0.0470 m. The runs are chaotic at this level (README, Known gaps), so
+// Measured: 0.0469 m and 0.0427 m (base 0.0449 m); over deploy/shifted-frames.sh's twelve frames
+// 0.0443 - 0.0472 m, mean 0.0459 m. The runs are chaotic at this level (README, Known gaps), so
 // the bound is the frames' spread, not the 0.05 m target the unmoved log is held to.
 TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
   const LogRun base = RunLog("intel");
@@ -243,7 +243,7 @@ TEST(Accuracy, AcesFrameThatComesBackFarOff) {
 // The same logs with other draws of their synthetic odometry (SyntheticOdometry): a log of
 // another building comes with other odometry errors, and with them the drift around aces' 150 m
 // first loop differs by metres. Prints one line per draw (`ctest -R OtherOdometryDraws -V`).
-// Measured: intel draws 1 - 3 0.0455 - 0.0543 m; aces 9 of 10 draws 0.056 - 0.068 m, draw 5
+// Measured: intel draws 1 - 3 0.0431 - 0.0478 m; aces 9 of 10 draws 0.056 - 0.068 m, draw 5
 // 2.09 m (it comes back to the start of its first loop 8.5 m off, beyond the widest window,
 // 4.5 m). Draws 9 and 10 scored 0.23 and 0.29 m before the retry of the nodes a closure moved
 // far (AcesFrameThatComesBackFarOff). Without the free-space check, the several candidates of a
@@ -299,7 +299,7 @@ TEST(Accuracy, AcesEverySecondScanClosesItsFirstLoop) {
 
 // A robot driving backwards: its laser looks where it came from, so each scan sees what the
 // map saw from nearer, and new ground comes into view only as the robot turns. Measured: intel
-// 0.0466 m (forwards 0.0455 m), aces 0.0618 m (forwards 0.0648 m). Before the search windows were
+// 0.0431 m (forwards 0.0449 m), aces 0.0618 m (forwards 0.0648 m). Before the search windows were
 // sized by the driving through the graph, intel's corridors came out bowed (0.1087 m; aces
 // 0.0752 m): after a closure the middle of the loop just closed was searched with a window as
 // narrow as if it were next to the robot.
@@ -319,9 +319,9 @@ TEST(Accuracy, LogsDrivenBackwards) {
 // Two robots mapping one building at once (deploy/two-robots.sh does the same from the shell):
 // the first half of intel's scans is robot A, the second half robot B, moved back in time so
 // that both drive at once and starting at its reference pose; one shared map, scored together,
-// relations between the two robots included. Measured: 0.0502 m (0.0533 m before the final
-// refinement; one robot: 0.0455 m; the script, whose logs pass through text at 6 decimals,
-// 0.0529 m). Before the search windows were sized by the driving through the graph: 0.0737 m.
+// relations between the two robots included. Measured: 0.0523 m (0.0571 m before the final
+// refinement; one robot: 0.0449 m; the script, whose logs pass through text at 6 decimals,
+// 0.0522 m). Before the search windows were sized by the driving through the graph: 0.0737 m.
 TEST(Accuracy, IntelAsTwoRobotsAtOnce) {
   const std::string dir = TSDSLAM_DATASETS_DIR;
   const common::CarmenLog log = common::ReadCarmenLog(dir + "/intel.clf");

@@ -5,7 +5,13 @@
 #include <limits>
 #include <random>
 
+#include <Eigen/Eigenvalues>
+
+#include "tsdslam/sim/world.hpp"
+#include "tsdslam/slam/integrator.hpp"
 #include "tsdslam/slam/loop_closure.hpp"
+#include "tsdslam/slam/raycaster.hpp"
+#include "tsdslam/slam/registration.hpp"
 #include "tsdslam/slam/pose_graph.hpp"
 #include "tsdslam/slam/sequential_slam.hpp"
 #include "tsdslam/slam/slam_config.hpp"
@@ -155,6 +161,72 @@ TEST(LoopClosure, FreeSpaceConflictsTellAWallInsideObservedFreeSpace) {
   EXPECT_LT(moved.ratio(), 0.01);
 }
 
+// A match in a corridor (walls at x = 0 and x = 2 m, the robot at (1, 0) facing along it, +y,
+// 180 beams of 8 m that never reach its ends) is ICP's against the map those scans built: its
+// information along the corridor is 0.0057 of that across it. Its loop edge keeps
+// loop_sigma's information across the corridor (the node's y axis) and under 1 % along it (the
+// node's x axis); a room-like match, and weak_direction_ratio 0, keep the isotropic edge. In a
+// chain of nodes along the corridor, a loop edge 0.3 m wrong along it (the corridor cannot tell)
+// and 5 cm right across then moves the last node 0.016 m along, against 0.27 m with the
+// isotropic edge, and across by as much as the isotropic one does.
+TEST(LoopClosure, ACorridorMatchHoldsItsNodeOnlyAcrossTheCorridor) {
+  sim::World corridor;
+  sim::AddWall(corridor, {0.0, -40.0}, {0.0, 40.0});
+  sim::AddWall(corridor, {2.0, -40.0}, {2.0, 40.0});
+  sim::LidarModel lidar = sim::Sick180();
+  lidar.geometry.range_max_m = 8.0;
+  TsdGrid grid;
+  std::mt19937 rng(1);
+  for (double y = -1.0; y <= 1.0; y += 0.25) Integrate(grid, sim::SimulateScan(corridor, {1.0, y, M_PI / 2}, lidar, rng, 0.0), {1.0, y, M_PI / 2}, {});
+  const Pose2 truth{1.0, 0.0, M_PI / 2};
+  const LaserScan scan = sim::SimulateScan(corridor, truth, lidar, rng, 0.0);
+  std::vector<Eigen::Vector2d> points;
+  for (int i = 0; i < scan.geometry.beam_count; ++i) {
+    if (!scan.isReturn(i)) continue;
+    const double a = scan.geometry.angleOf(i);
+    points.emplace_back(scan.ranges_m[i] * std::cos(a), scan.ranges_m[i] * std::sin(a));
+  }
+  const VirtualScan model = Raycast(grid, truth, scan.geometry, RaycastConfig{});
+  const Registration reg = RegisterPointToLine(points, model, {1.02, 0.01, M_PI / 2 + 0.01}, RegistrationConfig{});
+  ASSERT_TRUE(reg.accepted) << reg.failure;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(reg.information.topLeftCorner<2, 2>());
+  const double ratio = eigen.eigenvalues()(0) / eigen.eigenvalues()(1);
+  RecordProperty("corridor_information_ratio", std::to_string(ratio));
+  EXPECT_LT(ratio, 0.01);
+
+  LoopClosureConfig lc;
+  const double isotropic = 1.0 / (lc.loop_sigma_translation_m * lc.loop_sigma_translation_m);
+  const Eigen::Matrix3d info = LoopEdgeInformation(reg.T_map_sensor, reg.information, lc);
+  EXPECT_LT(info(0, 0), 0.01 * isotropic);  // along the corridor: the node's x axis
+  EXPECT_NEAR(info(1, 1), isotropic, 1e-3 * isotropic);
+  EXPECT_NEAR(info(0, 1), 0.0, 1e-3 * isotropic);
+  EXPECT_DOUBLE_EQ(info(2, 2), 1.0 / (lc.loop_sigma_rotation_rad * lc.loop_sigma_rotation_rad));
+  const Eigen::Matrix3d room = LoopEdgeInformation(truth, Eigen::Vector3d(800.0, 1000.0, 50.0).asDiagonal(), lc);
+  EXPECT_TRUE(room.isApprox(Info(lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad)));
+  LoopClosureConfig off = lc;
+  off.weak_direction_ratio = 0.0;
+  EXPECT_TRUE(LoopEdgeInformation(reg.T_map_sensor, reg.information, off)
+                  .isApprox(Info(lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad)));
+
+  // Eleven nodes 0.5 m apart along the corridor, chained by exact tracking edges.
+  auto last_node_moves = [&](const Eigen::Matrix3d& loop_information) {
+    PoseGraph graph;
+    for (int k = 0; k <= 10; ++k) graph.addNode({1.0, 0.5 * k, M_PI / 2});
+    graph.addPrior(0, graph.pose(0), Info(1e-3, 1e-4));
+    for (int k = 1; k <= 10; ++k) graph.addEdge({k - 1, k, {0.5, 0.0, 0.0}, Info(lc.odometry_sigma_translation_m, lc.odometry_sigma_rotation_rad), 0.0});
+    graph.addEdge({0, 10, {5.3, -0.05, 0.0}, loop_information, 0.0});
+    graph.optimize({});
+    return Between(Pose2{1.0, 5.0, M_PI / 2}, graph.pose(10));  // in the node's frame: x along
+  };
+  const Pose2 weak = last_node_moves(info);
+  const Pose2 plain = last_node_moves(Info(lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad));
+  RecordProperty("along_moved_m", std::to_string(weak.x) + " (isotropic " + std::to_string(plain.x) + ")");
+  EXPECT_LT(std::abs(weak.x), 0.03);
+  EXPECT_GT(plain.x, 0.25);
+  EXPECT_NEAR(weak.y, plain.y, 0.005);
+  EXPECT_LT(weak.y, -0.04);
+}
+
 // The loop closure's new settings are checked with the others.
 TEST(LoopClosure, FreeSpaceCandidateAndRetrySettingsAreValidated) {
   LoopClosureConfig config;
@@ -172,6 +244,11 @@ TEST(LoopClosure, FreeSpaceCandidateAndRetrySettingsAreValidated) {
   EXPECT_NE(config.validate().find("retry_spacing_m"), std::string::npos);
   config.retry_spacing_m = std::nan("");
   EXPECT_NE(config.validate().find("retry_spacing_m"), std::string::npos);
+  config = LoopClosureConfig{};
+  config.weak_direction_ratio = 1.5;
+  EXPECT_NE(config.validate().find("weak_direction_ratio"), std::string::npos);
+  config.weak_direction_ratio = std::nan("");
+  EXPECT_NE(config.validate().find("weak_direction_ratio"), std::string::npos);
 }
 
 }  // namespace

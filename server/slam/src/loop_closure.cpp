@@ -1,5 +1,7 @@
 #include "tsdslam/slam/loop_closure.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -43,7 +45,28 @@ std::string LoopClosureConfig::validate() const {
     why << "wide_candidates must be >= 1 and wide_candidate_spacing_m >= 0";
   else if (!(retry_min_correction_m >= 0.0 && retry_spacing_m > 0.0))
     why << "retry_min_correction_m must be >= 0 and retry_spacing_m positive";
+  else if (!(weak_direction_ratio >= 0.0 && weak_direction_ratio <= 1.0))
+    why << "weak_direction_ratio outside [0, 1]";
   return why.str();
+}
+
+Eigen::Matrix3d LoopEdgeInformation(const Pose2& T_map_node, const Eigen::Matrix3d& match_information,
+                                    const LoopClosureConfig& lc) {
+  const double it = 1.0 / (lc.loop_sigma_translation_m * lc.loop_sigma_translation_m);
+  Eigen::Matrix3d information = Eigen::Vector3d(it, it, 1.0 / (lc.loop_sigma_rotation_rad * lc.loop_sigma_rotation_rad)).asDiagonal();
+  if (lc.weak_direction_ratio <= 0.0) return information;
+  // The edge's translation error lies in the node's frame, the match's information in the map's
+  // axes (the eigenvalues are the same in both).
+  const Eigen::Matrix2d R = T_map_node.rotation();
+  const Eigen::Matrix2d H = R.transpose() * match_information.topLeftCorner<2, 2>() * R;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(H);
+  const double strongest = eigen.eigenvalues()(1);
+  if (!(strongest > 0.0) || !H.allFinite()) return information;
+  const double ratio = std::max(eigen.eigenvalues()(0), 0.0) / strongest;
+  if (!(ratio < lc.weak_direction_ratio)) return information;
+  const Eigen::Vector2d weak = eigen.eigenvectors().col(0);
+  information.topLeftCorner<2, 2>() -= (1.0 - ratio) * it * weak * weak.transpose();
+  return information;
 }
 
 void CountFreeSpaceConflicts(const std::vector<Eigen::Vector2d>& points_a, const Pose2& T_map_a,

@@ -285,8 +285,7 @@ bool SequentialSlam::tryCloseLoop(int robot, int node, bool retry) {
   }
   if (!best) return false;
   const Pose2 T_candidate_node = Between(graph_.pose(best->candidate), best->T_map_sensor);
-  graph_.addEdge({best->candidate, node, T_candidate_node,
-                  DiagonalInformation(lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad), lc.loop_robust_scale});
+  graph_.addEdge({best->candidate, node, T_candidate_node, LoopEdgeInformation(best->T_map_sensor, best->information, lc), lc.loop_robust_scale});
   loop_closures_.push_back({nodes_[static_cast<size_t>(best->candidate)].scan.stamp_s, me.scan.stamp_s, T_candidate_node, retry});
   graph_.optimize(PoseGraphOptimizeConfig{});
   links_[static_cast<size_t>(best->candidate)].emplace_back(node, 0.0);
@@ -393,7 +392,7 @@ std::optional<SequentialSlam::LoopMatch> SequentialSlam::matchSubmap(int node, i
     }
     if (std::max(mine.ratio(), theirs.ratio()) > lc.max_free_space_conflict_ratio) return std::nullopt;
   }
-  return LoopMatch{candidate, reg.T_map_sensor, searched.score};
+  return LoopMatch{candidate, reg.T_map_sensor, searched.score, reg.information};
 }
 
 void SequentialSlam::applyCorrections() {

@@ -22,8 +22,8 @@
 // each return): tracking needs a consistent map around the robot; the whole map is rebuilt at
 // the end when a map is wanted (finish()). After the last scan, RefinementConfig adds dense
 // short matches between all nearby poses and optimizes once more.
-// Measured here (README has the commands): intel 0.0455 m / 0.57 deg (0.0619 m without loop
-// closure), 284 closures; aces 0.0648 m / 0.53 deg (1.60 m without: its 150 m first loop
+// Measured here (README has the commands): intel 0.0449 m / 0.57 deg (0.0619 m without loop
+// closure), 286 closures; aces 0.0648 m / 0.53 deg (1.60 m without: its 150 m first loop
 // returns metres off, hence the wide two-level search); csail-raw about 60 % as fast as without
 // loop closure, the difference mostly in rebuilds and the refinement (the "time:" line of
 // tsdslam-offline).
@@ -110,6 +110,13 @@ struct LoopClosureConfig {
   double odometry_sigma_rotation_rad = 0.01;
   double loop_sigma_translation_m = 0.05;
   double loop_sigma_rotation_rad = 0.01;
+  /// A match in a corridor fixes the pose across it, barely along it: when the point information
+  /// of its weakest translation direction is below this fraction of its strongest direction's,
+  /// the loop edge keeps only that fraction of loop_sigma_translation_m's information along the
+  /// weak direction (0: every loop edge isotropic). Tracking's edges then hold the nodes along
+  /// the corridor instead of each match pulling its node by its own guess (csail-raw over 12
+  /// moved frames: the spread of the poses ten scans apart 0.030 -> 0.014 m).
+  double weak_direction_ratio = 0.05;
   /// Cauchy kernel scale of loop edges, in sigmas.
   double loop_robust_scale = 3.0;
   /// Rebuild the map when the optimization moved some node more than this.
@@ -136,10 +143,10 @@ struct LoopClosureConfig {
 /// heading), and every accepted match becomes a robust edge of the pose graph, which is then
 /// optimized once more. Loop closure during the run keeps tracking on a consistent map with a
 /// few wide searches; this adds the dense web of short, well-overlapping matches that a
-/// revisit offers (intel 4,890 of them, aces 1,478), which the online closures leave out. On
+/// revisit offers (intel 4,880 of them, aces 1,478), which the online closures leave out. On
 /// aces its revisit relations fall from 0.072 m to 0.058 m, relations between scans ten apart
-/// from 0.125 m to 0.109 m (tsdslam-eval --by-kind), all 0.0770 -> 0.0648 m; intel 0.0463 ->
-/// 0.0455 m. Needs
+/// from 0.125 m to 0.109 m (tsdslam-eval --by-kind), all 0.0770 -> 0.0648 m; intel 0.0457 ->
+/// 0.0449 m. Needs
 /// loop_closure.enabled (the graph). With every partner instead of the nearest 8 (`--config`
 /// with `refinement: {max_pairs_per_node: 1000}`, 2.2x the matches): aces 0.0591 m, intel
 /// 0.0443 m, for 0.8 s and 4.6 s (measured before the search windows were sized through the
@@ -176,6 +183,13 @@ struct ScanCloud {
 /// End points of the returns up to max_range_m, each with the normal of a line fitted through
 /// its neighbours along the scan (points without a clean fit are dropped).
 ScanCloud MakeScanCloud(const LaserScan& scan, double max_range_m);
+
+/// Information of the loop edge of a match that put its node at T_map_node, over the edge's error
+/// (x, y in the node's frame, theta): loop_sigma_* isotropic, but along the weakest translation
+/// direction of the match's own information (ICP's, about the sensor in map axes) only the
+/// fraction weak_direction_ratio says when the match is that lopsided (a corridor).
+Eigen::Matrix3d LoopEdgeInformation(const Pose2& T_map_node, const Eigen::Matrix3d& match_information,
+                                    const LoopClosureConfig& lc);
 
 /// How far two scans see through each other: of the points of a (its MatchPoints, placed at
 /// T_map_a), those b can judge are `informed`: on a bearing where b has a return (the beam and

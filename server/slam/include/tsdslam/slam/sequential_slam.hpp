@@ -112,6 +112,7 @@ class SequentialSlam {
     int candidate;
     Pose2 T_map_sensor;  // where the match puts the node
     double score;        // correlative score, 0..1
+    Eigen::Matrix3d information;  // the match's own (ICP), about the sensor in map axes
   };
   // Nodes a and b lie on one robot's path less than min_travel_m apart (no loop between them).
   bool sameStretch(const Node& a, const Node& b) const;
