@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "tsdslam/slam/fast_math.hpp"
@@ -273,8 +274,12 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
   // search only when that does not hold up.
   bool search = config_.use_correlative;
   bool registered = false;
+  // ICP from the prediction, once it has run (the same inputs give the same answer).
+  std::optional<Registration> from_guess_run;
+  auto same_pose = [](const Pose2& a, const Pose2& b) { return a.x == b.x && a.y == b.y && a.theta == b.theta; };
   if (predicted && search && (config_.icp_first || fast_stream)) {
     result.registration = RegisterPointToLine(points, model, guess, rc);
+    from_guess_run = result.registration;
     registered = true;
     search = !result.registration.accepted ||
              result.registration.inlier_ratio < config_.icp_first_min_inlier_ratio;
@@ -289,6 +294,7 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
     }
     result.prealignment = MatchCorrelative(points, model, guess, cc);
     const Registration searched = RegisterPointToLine(points, model, result.prealignment.T_map_sensor, rc);
+    if (!from_guess_run && same_pose(result.prealignment.T_map_sensor, guess)) from_guess_run = searched;
     // After icp_first, keep the first registration when the searched one is no better.
     if (!registered || !result.registration.accepted ||
         (searched.accepted && searched.inliers > result.registration.inliers)) {
@@ -302,7 +308,7 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
         (!result.registration.accepted ||
          PredictionDistance2(guess, result.registration.T_map_sensor, rc) >
              config_.prediction_check_min_sigma * config_.prediction_check_min_sigma)) {
-      const Registration from_guess = RegisterPointToLine(points, model, guess, rc);
+      const Registration from_guess = from_guess_run ? *from_guess_run : RegisterPointToLine(points, model, guess, rc);
       auto merit = [&](const Registration& r) {
         return r.inliers - config_.prediction_check_weight * PredictionDistance2(guess, r.T_map_sensor, rc);
       };
