@@ -7,6 +7,7 @@
 #include <iterator>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -73,7 +74,9 @@ LogRun RunLog(const std::string& name, const slam::Pose2& T_shift = {}, bool loo
     for (size_t k = 0; k < log.scans.size(); k += stride) kept.push_back(log.scans[k]);
     log.scans = std::move(kept);
   }
-  std::vector<common::Relation> relations = common::ReadRelations(dir + "/" + name + ".rel");
+  // A log without a reference (csail-raw) has no relations: the caller scores its trajectory.
+  std::vector<common::Relation> relations;
+  if (std::filesystem::exists(dir + "/" + name + ".rel")) relations = common::ReadRelations(dir + "/" + name + ".rel");
   if (reversed) {
     const double mirror_s = log.scans.front().stamp_s + log.scans.back().stamp_s;
     std::reverse(log.scans.begin(), log.scans.end());
@@ -314,6 +317,39 @@ TEST(Accuracy, LogsDrivenBackwards) {
   EXPECT_LT(aces.errors.translation_mean_m, 0.075);
   EXPECT_LT(intel.errors.rotation_mean_deg, 1.0);
   EXPECT_LT(aces.errors.rotation_mean_deg, 1.0);
+}
+
+// csail-raw has no reference: its run in a moved frame is scored against the unmoved run's own
+// relations, each pose in the frame of the pose 1 and 10 scans before (deploy/shifted-frames.sh
+// csail-raw does the same through text). Down its corridors a loop match fixes the pose across
+// the corridor, barely along it; with isotropic loop edges (weak_direction_ratio 0, the code
+// before session 10) each such match pulled its node along the corridor to its own guess and
+// the two frames disagreed more. Measured: 0.0102 m, isotropic 0.0228 m (the other frame of
+// kShifts: 0.0106 m and 0.0264 m).
+TEST(Accuracy, CsailRawAgreesWithItselfInAMovedFrame) {
+  auto disagreement = [](const slam::LoopClosureConfig& loop_config) {
+    const LogRun base = RunLog("csail-raw", {}, true, loop_config);
+    const LogRun moved = RunLog("csail-raw", kShifts[1], true, loop_config);
+    std::vector<common::Relation> own;
+    for (size_t i = 0; i < base.trajectory.size(); ++i) {
+      for (size_t gap : {size_t{1}, size_t{10}}) {
+        if (i + gap >= base.trajectory.size()) continue;
+        own.push_back({base.trajectory[i].stamp_s, base.trajectory[i + gap].stamp_s,
+                       slam::Between(base.trajectory[i].pose, base.trajectory[i + gap].pose)});
+      }
+    }
+    const common::RelationErrors errors = common::EvaluateRelations(moved.trajectory, own);
+    EXPECT_EQ(errors.relations_matched, errors.relations_total);
+    EXPECT_EQ(moved.failed, 0);
+    return errors.translation_mean_m;
+  };
+  slam::LoopClosureConfig isotropic;
+  isotropic.weak_direction_ratio = 0.0;
+  const double now = disagreement({}), before = disagreement(isotropic);
+  RecordProperty("disagreement_m", std::to_string(now));
+  RecordProperty("isotropic_disagreement_m", std::to_string(before));
+  EXPECT_LT(now, 0.015);
+  EXPECT_GT(before, 1.5 * now);
 }
 
 // Two robots mapping one building at once (deploy/two-robots.sh does the same from the shell):
