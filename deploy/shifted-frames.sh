@@ -20,9 +20,10 @@ if [ "${1:-}" = --frames ]; then
 fi
 data=../shared/datasets
 [ -f "$data/$name.clf" ] || { echo "shifted-frames.sh: no $data/$name.clf" >&2; exit 2; }
-relations=$data/$name.rel
 bin=${TSDSLAM_BIN_DIR:-build/bin}
 dir=$(mktemp -d); trap 'rm -rf "$dir"' EXIT
+# Without a reference the runs are scored against the unmoved run's own relations.
+if [ -f "$data/$name.rel" ]; then scored=("$data/$name.rel"); else scored=(--against "$dir/0.tum"); fi
 # The frames: unmoved, then eleven of a few mm and mrad (x m, y m, theta rad).
 frames=("0 0 0" "0.003 -0.002 0.002" "-0.004 0.005 -0.004" "0.002 0.004 0.003"
         "0.001 0.001 0.001" "-0.002 0.003 0.0015" "0.005 0 -0.002" "0 -0.004 0.004"
@@ -36,17 +37,7 @@ for i in $(seq 0 $((count - 1))); do
     $1 == "FLASER" { k = 3 + $2; tf(k); tf(k + 3) }
     $1 == "ROBOTLASER1" { k = 11 + $9 + $(10 + $9); tf(k); tf(k + 3) } { print }' "$data/$name.clf" > "$dir/$i.clf"
   "$bin/tsdslam-offline" --log "$dir/$i.clf" --trajectory "$dir/$i.tum" --quiet "$@" > "$dir/$i.log"
-  if [ "$i" = 0 ] && [ ! -f "$relations" ]; then
-    # The unmoved run's own relations: each pose in the frame of the one 1 and 10 scans before.
-    relations=$dir/unmoved.rel
-    awk 'BEGIN { n = 0 } !/^#/ && NF >= 8 { t[n] = $1; x[n] = $2; y[n] = $3; a[n] = 2 * atan2($7, $8); n++ }
-      END { for (i = 0; i < n; i++) for (g = 1; g <= 10; g += 9) if (i + g < n) { j = i + g
-              dx = x[j] - x[i]; dy = y[j] - y[i]; c = cos(a[i]); s = sin(a[i]); d = a[j] - a[i]
-              while (d > 3.14159265358979) d -= 6.28318530717959; while (d < -3.14159265358979) d += 6.28318530717959
-              printf "%.6f %.6f %.6f %.6f 0 0 0 %.6f\n", t[i], t[j], c * dx + s * dy, -s * dx + c * dy, d } }' \
-      "$dir/0.tum" > "$relations"
-  fi
-  line=$("$bin/tsdslam-eval" "$dir/$i.tum" "$relations" |
+  line=$("$bin/tsdslam-eval" "$dir/$i.tum" "${scored[@]}" |
     awk -v f="${frames[$i]}" '/translation/ { t = $3 } /rotation/ { r = $3 } END { printf "frame %-22s %s m  %s deg\n", f, t, r }')
   echo "$line"
   scores+=("$(echo "$line" | awk '{ print $(NF - 3) }')")

@@ -124,6 +124,19 @@ void WriteRelations(const std::string& path, const std::vector<Relation>& relati
   WriteFileAtomically(path, contents);
 }
 
+std::vector<Relation> OwnRelations(const Trajectory& trajectory) {
+  Trajectory sorted = trajectory;
+  std::stable_sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.stamp_s < b.stamp_s; });
+  std::vector<Relation> relations;
+  for (size_t i = 0; i < sorted.size(); ++i) {
+    for (const size_t gap : {size_t{1}, size_t{10}}) {
+      if (i + gap >= sorted.size()) continue;
+      relations.push_back({sorted[i].stamp_s, sorted[i + gap].stamp_s, slam::Between(sorted[i].pose, sorted[i + gap].pose)});
+    }
+  }
+  return relations;
+}
+
 RelationErrors EvaluateRelations(const Trajectory& estimate, const std::vector<Relation>& relations,
                                  double max_stamp_gap_s) {
   RelationErrors result;

@@ -23,6 +23,7 @@ constexpr int kExitBadInput = 2;
 struct EvalConfig {
   std::string trajectory_path;
   std::string relations_path;
+  std::string against_path;    // instead of relations: another trajectory's own (OwnRelations)
   std::string reference_path;  // empty: no ATE
   std::string json_path;       // empty: no JSON
   std::string scans_path;      // empty: no scan consistency
@@ -123,9 +124,11 @@ EvalReport Evaluate(const EvalConfig& config) {
   namespace common = tsdslam::common;
   const common::Trajectory estimate = common::ReadTum(config.trajectory_path);
   EvalReport report;
-  report.has_relations = !config.relations_path.empty();
+  report.has_relations = !config.relations_path.empty() || !config.against_path.empty();
   if (report.has_relations) {
-    const std::vector<common::Relation> relations = common::ReadRelations(config.relations_path);
+    const std::vector<common::Relation> relations = config.against_path.empty()
+                                                        ? common::ReadRelations(config.relations_path)
+                                                        : common::OwnRelations(common::ReadTum(config.against_path));
     report.relations = common::EvaluateRelations(estimate, relations, config.max_stamp_gap_s);
     if (config.by_kind) {
       const common::RelationsByKind kinds = common::SplitRelationsByKind(estimate, relations, config.max_stamp_gap_s);
@@ -159,8 +162,14 @@ int main(int argc, char** argv) {
       "tsdslam-eval"};
   app.add_option("TRAJECTORY", config.trajectory_path, "Estimated trajectory (TUM format)")
       ->required();
-  app.add_option("RELATIONS", config.relations_path,
+  CLI::Option* relations = app.add_option("RELATIONS", config.relations_path,
                  "Relations file: stamp1 stamp2 dx dy dz droll dpitch dyaw (optional with --reference)");
+  app.add_option("--against", config.against_path,
+                 "Instead of RELATIONS: another run's trajectory (TUM), whose own relations (each pose in the frame "
+                 "of the pose 1 and 10 before it) the trajectory is scored against: how far two runs disagree "
+                 "where a log has no reference")
+      ->check(CLI::ExistingFile)
+      ->excludes(relations);
   CLI::Option* reference = app.add_option("--reference", config.reference_path,
                                           "Reference trajectory (TUM) for the absolute error");
   app.add_flag("--align", config.align_se2,
@@ -185,8 +194,9 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : kExitBadInput;
   }
-  if (config.relations_path.empty() && config.reference_path.empty() && config.scans_path.empty()) {
-    std::cerr << "tsdslam-eval: give RELATIONS, --reference or --scans (see --help)\n";
+  if (config.relations_path.empty() && config.against_path.empty() && config.reference_path.empty() &&
+      config.scans_path.empty()) {
+    std::cerr << "tsdslam-eval: give RELATIONS, --against, --reference or --scans (see --help)\n";
     return kExitBadInput;
   }
 

@@ -330,15 +330,7 @@ TEST(Accuracy, CsailRawAgreesWithItselfInAMovedFrame) {
   auto disagreement = [](const slam::LoopClosureConfig& loop_config) {
     const LogRun base = RunLog("csail-raw", {}, true, loop_config);
     const LogRun moved = RunLog("csail-raw", kShifts[1], true, loop_config);
-    std::vector<common::Relation> own;
-    for (size_t i = 0; i < base.trajectory.size(); ++i) {
-      for (size_t gap : {size_t{1}, size_t{10}}) {
-        if (i + gap >= base.trajectory.size()) continue;
-        own.push_back({base.trajectory[i].stamp_s, base.trajectory[i + gap].stamp_s,
-                       slam::Between(base.trajectory[i].pose, base.trajectory[i + gap].pose)});
-      }
-    }
-    const common::RelationErrors errors = common::EvaluateRelations(moved.trajectory, own);
+    const common::RelationErrors errors = common::EvaluateRelations(moved.trajectory, common::OwnRelations(base.trajectory));
     EXPECT_EQ(errors.relations_matched, errors.relations_total);
     EXPECT_EQ(moved.failed, 0);
     return errors.translation_mean_m;

@@ -233,5 +233,26 @@ TEST(WriteRelations, RoundTripsAndRefusesNonFinite) {
   std::remove(path.c_str());
 }
 
+// A run's own relations: 11 consecutive and 2 ten apart for 12 poses, found in stamp order
+// whatever the order given; the run scores zero against them, and a run whose last pose is
+// 0.3 m off scores that on the two relations that end there (of 13).
+TEST(OwnRelations, ConsecutiveAndTenApartOfARunScoreAnotherRun) {
+  Trajectory run;
+  for (int k = 11; k >= 0; --k) run.push_back({static_cast<double>(k), slam::Pose2{0.5 * k, 0.1 * k * k, 0.2 * k}});
+  const std::vector<Relation> own = OwnRelations(run);
+  ASSERT_EQ(own.size(), 13u);
+  const RelationsByKind kinds = SplitRelationsByKind(run, own);
+  EXPECT_EQ(kinds.consecutive.size(), 11u);
+  EXPECT_EQ(kinds.ten_apart.size(), 2u);
+  EXPECT_TRUE(kinds.revisits.empty());
+  EXPECT_NEAR(EvaluateRelations(run, own).translation_max_m, 0.0, 1e-12);
+  Trajectory other = run;
+  other.front().pose.x += 0.3;  // stamp 11, the last in stamp order
+  const RelationErrors errors = EvaluateRelations(other, own);
+  EXPECT_EQ(errors.relations_matched, 13);
+  EXPECT_NEAR(errors.translation_max_m, 0.3, 1e-9);
+  EXPECT_NEAR(errors.translation_mean_m, 2 * 0.3 / 13, 1e-9);
+}
+
 }  // namespace
 }  // namespace tsdslam::common

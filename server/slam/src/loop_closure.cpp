@@ -52,8 +52,7 @@ std::string LoopClosureConfig::validate() const {
 
 Eigen::Matrix3d LoopEdgeInformation(const Pose2& T_map_node, const Eigen::Matrix3d& match_information,
                                     const LoopClosureConfig& lc) {
-  const double it = 1.0 / (lc.loop_sigma_translation_m * lc.loop_sigma_translation_m);
-  Eigen::Matrix3d information = Eigen::Vector3d(it, it, 1.0 / (lc.loop_sigma_rotation_rad * lc.loop_sigma_rotation_rad)).asDiagonal();
+  Eigen::Matrix3d information = DiagonalInformation(lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad);
   if (lc.weak_direction_ratio <= 0.0) return information;
   // The edge's translation error lies in the node's frame, the match's information in the map's
   // axes (the eigenvalues are the same in both).
@@ -65,7 +64,7 @@ Eigen::Matrix3d LoopEdgeInformation(const Pose2& T_map_node, const Eigen::Matrix
   const double ratio = std::max(eigen.eigenvalues()(0), 0.0) / strongest;
   if (!(ratio < lc.weak_direction_ratio)) return information;
   const Eigen::Vector2d weak = eigen.eigenvectors().col(0);
-  information.topLeftCorner<2, 2>() -= (1.0 - ratio) * it * weak * weak.transpose();
+  information.topLeftCorner<2, 2>() -= (1.0 - ratio) * information(0, 0) * weak * weak.transpose();
   return information;
 }
 

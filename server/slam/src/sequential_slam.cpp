@@ -20,11 +20,6 @@ namespace {
 // Rays of a submap's virtual scan (over the full circle: 0.5 deg apart).
 constexpr int kSubmapRays = 720;
 
-Eigen::Matrix3d DiagonalInformation(double sigma_m, double sigma_rad) {
-  return Eigen::Vector3d(1.0 / (sigma_m * sigma_m), 1.0 / (sigma_m * sigma_m), 1.0 / (sigma_rad * sigma_rad))
-      .asDiagonal();
-}
-
 // The rigid motion T_b_a that best carries poses a onto poses b (2D Procrustes on positions;
 // with too few or coincident positions, the mean of the heading differences).
 Pose2 FitRigid(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {

@@ -24,6 +24,11 @@ std::vector<Relation> ReadRelations(const std::string& path);
 /// Writes relations in that format (dz, droll, dpitch 0), atomically; throws on non-finite values.
 void WriteRelations(const std::string& path, const std::vector<Relation>& relations);
 
+/// A trajectory's own relations of the datasets' first two kinds: each pose in the frame of the
+/// pose 1 and 10 before it (in stamp order). Scoring another run against them tells how far the
+/// two disagree, where a log has no reference (tsdslam-eval --against, deploy/shifted-frames.sh).
+std::vector<Relation> OwnRelations(const Trajectory& trajectory);
+
 /// Relation errors over the matched relations; population standard deviations (divide by N).
 /// All figures are zero when no relation matched.
 struct RelationErrors {

@@ -14,6 +14,12 @@
 
 namespace tsdslam::slam {
 
+/// Information of independent errors with these sigmas over (x, y, theta).
+inline Eigen::Matrix3d DiagonalInformation(double sigma_m, double sigma_rad) {
+  return Eigen::Vector3d(1.0 / (sigma_m * sigma_m), 1.0 / (sigma_m * sigma_m), 1.0 / (sigma_rad * sigma_rad))
+      .asDiagonal();
+}
+
 struct PoseGraphEdge {
   int from = 0;  // node i
   int to = 0;    // node j
