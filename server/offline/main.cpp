@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
   app.add_flag("--loop-closure", loop_closure, "close loops (the default; kept for older scripts)");
   app.add_flag("--no-loop-closure", no_loop_closure,
                "tracking alone: no pose graph, no matches against submaps of older nearby scans, no map "
-               "rebuilds, no refinement (about 2x faster; intel 0.061 m instead of 0.045 m, aces 1.6 m instead of 0.060 m)");
+               "rebuilds, no refinement (about 2x faster; intel 0.056 m instead of 0.045 m, aces 1.2 m instead of 0.061 m)");
   app.add_flag("--no-refine", no_refine,
                "skip the final refinement (each pose matched against the poses near it, then the graph "
                "optimized once more; needs loop closure)");

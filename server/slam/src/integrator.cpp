@@ -28,8 +28,10 @@ constexpr float kTwoPi = 6.28318530718f;
 // at ranges where integration stops anyway.
 constexpr int kMaxSubRays = 16;
 // Largest gap, in cells, left between neighbouring rays (beams or sub-rays) before another
-// sub-ray is added between them.
-constexpr double kSubRaySpacing = 0.5;
+// sub-ray is added between them. Below one cell a cell inside the wedge between two rays crosses
+// one of them; only next to the rays' ends a cell can be missed (0.5 misses fewer there, for a
+// sixth more integration work).
+constexpr double kSubRaySpacing = 0.9;
 // Incidence (|cos| of the angle between ray and surface normal) below which two neighbouring
 // returns count as different surfaces, and the floor of the incidence factor and weight.
 constexpr float kMinIncidence = 0.25f;
@@ -56,7 +58,8 @@ class PassIntegrator {
         no_return_clear_(static_cast<float>(config.no_return_clear_m)),
         full_weight_range_(static_cast<float>(config.full_weight_range_m)),
         guard_ratio_(static_cast<float>(config.guard_min_weight_ratio)),
-        pass_(grid.beginPass()) {
+        pass_(grid.beginPass()),
+        full_weight_range2_(full_weight_range_ * full_weight_range_) {
     // For each pair of neighbouring beams: the incidence of the surface segment between their
     // end points when both see the same surface, else -1 (a depth edge).
     beams_.resize(static_cast<size_t>(beam_count_));
@@ -78,14 +81,17 @@ class PassIntegrator {
         pair_cos_[i] = std::max(c, kMinIncidence);
       }
     }
+    gaps_.resize(static_cast<size_t>(beam_count_) + 1);
+    for (int i0 = -1; i0 < beam_count_; ++i0) gaps_[static_cast<size_t>(i0 + 1)] = makeGap(i0);
+    u_max_ = static_cast<float>(beam_count_ - 1) + 0.5f;
   }
 
   // Walks the cells of the ray from the sensor, direction angle_map, up to length_m, and
   // updates each cell once per pass with its own projective distance (Eq. 1-4).
-  void walkRay(double angle_map, double length_m, double start_m = 0.0) {
-    const double cell = grid_.cellSize();
-    const double dx = std::cos(angle_map), dy = std::sin(angle_map);
+  // (dx, dy) = (cos, sin) of angle_map.
+  void walkRay(double angle_map, double dx, double dy, double length_m, double start_m) {
     if (start_m >= length_m) return;
+    const double cell = grid_.cellSize();
     const double gx = (origin_.x() + start_m * dx) / cell, gy = (origin_.y() + start_m * dy) / cell;
     int ix = static_cast<int>(std::floor(gx)), iy = static_cast<int>(std::floor(gy));
     const int step_x = dx > 0 ? 1 : -1, step_y = dy > 0 ? 1 : -1;
@@ -100,20 +106,51 @@ class PassIntegrator {
     float ray_rel = static_cast<float>(angle_map) - heading0_;
     ray_rel -= kTwoPi * std::floor(ray_rel / kTwoPi);
     const RayFrame ray{static_cast<float>(dx), static_cast<float>(dy), ray_rel};
-    const int shift = grid_.shift();
+    // Cell centres relative to the sensor: the first cell's in double, the others whole cells
+    // away from it in float (off by micrometres at 30 m).
+    const int ix0 = ix, iy0 = iy;
+    const Eigen::Vector2d c0 = grid_.cellCenter(ix0, iy0) - origin_;
+    const float c0x = static_cast<float>(c0.x()), c0y = static_cast<float>(c0.y());
+    const float cell_f = static_cast<float>(cell);
+    const int shift = grid_.shift(), mask = (1 << shift) - 1;
+    const uint32_t pass = pass_;
+    int px = ix >> shift, py = iy >> shift;
+    int lx = ix & mask, ly = iy & mask;  // within the partition
+    TsdGrid::Partition* p = grid_.partition(px, py);
+    uint32_t* stamp = p == nullptr ? nullptr : p->stamp.data();
     while (true) {
-      // A cell this pass has decided already (near the sensor most were: the rays crowd there)
-      // is skipped without the call.
-      const TsdGrid::Partition* p = ((ix >> shift) == cached_px_ && (iy >> shift) == cached_py_) ? cached_ : nullptr;
-      if (p == nullptr || p->stamp[static_cast<size_t>(grid_.localIndex(ix, iy))] != pass_) updateCell(ix, iy, ray);
+      const int local = (ly << shift) | lx;
+      // Each cell is decided once per pass, whether updated or not (occluded, outside the field
+      // of view): the rays crowd near the sensor and cross the cells behind each surface many
+      // times.
+      if (stamp == nullptr || stamp[local] != pass) {
+        if (stamp != nullptr) stamp[local] = pass;
+        updateCell(p, px, py, local, c0x + static_cast<float>(ix - ix0) * cell_f,
+                   c0y + static_cast<float>(iy - iy0) * cell_f, ray);
+        if (stamp == nullptr && p != nullptr) stamp = p->stamp.data();  // allocated just now
+      }
       if (t_max_x < t_max_y) {
         if (t_max_x > length_cells) break;
         t_max_x += t_delta_x;
         ix += step_x;
+        lx += step_x;
+        if ((lx & ~mask) != 0) {
+          lx &= mask;
+          px += step_x;
+          p = grid_.partition(px, py);
+          stamp = p == nullptr ? nullptr : p->stamp.data();
+        }
       } else {
         if (t_max_y > length_cells) break;
         t_max_y += t_delta_y;
         iy += step_y;
+        ly += step_y;
+        if ((ly & ~mask) != 0) {
+          ly &= mask;
+          py += step_y;
+          p = grid_.partition(px, py);
+          stamp = p == nullptr ? nullptr : p->stamp.data();
+        }
       }
     }
   }
@@ -126,6 +163,9 @@ class PassIntegrator {
     enum Kind { kNothing, kSurface, kFree } kind = kNothing;
     float range = 0.0f;  // surface range, or length of the proven free space
   };
+
+  /// Whether beams i and i + 1 (wrapping on a full circle) are returns of one surface.
+  bool oneSurface(int i) const { return pair_cos_[static_cast<size_t>(i)] > 0.0f; }
 
   /// Beam i as classified once per pass; kNothing outside [0, beam_count).
   Beam beam(int i) const { return (i < 0 || i >= beam_count_) ? Beam{} : beams_[i]; }
@@ -150,38 +190,72 @@ class PassIntegrator {
     return b;
   }
 
-  // Back projection of a cell centre into the scan (Eq. 2-4): the cell lies between beams i0 and
-  // i0 + 1. Between two returns of one surface the range is interpolated, so the distance field
-  // (and its gradient, the normal) follows the surface instead of forming per-beam sectors.
-  // Between a return and anything else (a depth edge, a no-return, an excluded beam) the nearer
-  // return rules: a ray grazing a wall never carves free space into it.
+  // What the scan says about the cells between beams i0 and i0 + 1 (i0 in [-1, beam_count),
+  // beams outside the scan see nothing; a full circle wraps), as a function of the cell's
+  // fraction f of the way from i0 to i0 + 1, for f in [f_min, f_max]. Between two returns of
+  // one surface the range is interpolated, so the distance field (and its gradient, the normal)
+  // follows the surface instead of forming per-beam sectors. Between a return and anything else
+  // (a depth edge, a no-return, an excluded beam) the nearer return rules: a ray grazing a wall
+  // never carves free space into it. Next to the edge of the field of view only the outermost
+  // beam's own half-sector belongs to it.
+  struct Gap {
+    enum Kind : int32_t { kNone, kSurface, kFree } kind = kNone;
+    float range = 0.0f;        // kSurface: range at f = 0; kFree: free up to this distance
+    float range_slope = 0.0f;  // kSurface: range change from f = 0 to f = 1
+    float incidence = 1.0f;    // kSurface: |cos| of the angle between ray and surface normal
+    float f_min = 0.0f, f_max = 1.0f;
+  };
+
+  Gap makeGap(int i0) const {
+    int i1 = i0 + 1;
+    if (full_circle_) i1 %= beam_count_;
+    const Beam b0 = beam(i0), b1 = beam(i1);
+    const bool out0 = !full_circle_ && i0 < 0, out1 = !full_circle_ && i1 >= beam_count_;
+    Gap gap;
+    if (b0.kind == Beam::kSurface && b1.kind == Beam::kSurface) {
+      gap.kind = Gap::kSurface;
+      const float pair = pair_cos_[static_cast<size_t>(i0)];
+      if (pair > 0.0f) {
+        gap.range = b0.range;
+        gap.range_slope = b1.range - b0.range;
+        gap.incidence = pair;
+      } else {
+        gap.range = std::min(b0.range, b1.range);
+      }
+    } else if (b0.kind == Beam::kSurface || b1.kind == Beam::kSurface) {
+      const bool s0 = b0.kind == Beam::kSurface;
+      gap.kind = Gap::kSurface;
+      gap.range = s0 ? b0.range : b1.range;
+      if (s0 && out1) gap.f_max = 0.5f;
+      if (!s0 && out0) gap.f_min = 0.5f;
+    } else if (b0.kind == Beam::kFree && b1.kind == Beam::kFree) {
+      gap.kind = Gap::kFree;
+      gap.range = std::min(b0.range, b1.range);
+    } else if (b0.kind == Beam::kFree && out1) {
+      gap.kind = Gap::kFree;
+      gap.range = b0.range;
+      gap.f_max = 0.5f;
+    } else if (b1.kind == Beam::kFree && out0) {
+      gap.kind = Gap::kFree;
+      gap.range = b1.range;
+      gap.f_min = 0.5f;
+    }
+    return gap;
+  }
+
+  // Back projection of a cell centre into the scan (Eq. 2-4): its bearing puts it in the gap
+  // between two beams, whose Gap gives its signed distance.
   struct RayFrame {
     float dx, dy;  // unit direction of the ray
     float rel;     // its bearing from the first beam, [0, 2 pi)
   };
 
-  void updateCell(int ix, int iy, const RayFrame& ray) {
-    const int shift = grid_.shift();
-    const int px = ix >> shift, py = iy >> shift;
-    // The cells of a ray come partition by partition: look the partition up once per run.
-    if (px != cached_px_ || py != cached_py_) {
-      cached_px_ = px;
-      cached_py_ = py;
-      cached_ = grid_.partition(px, py);
-    }
-    TsdGrid::Partition* existing = cached_;
-    const int local = grid_.localIndex(ix, iy);
-    if (existing != nullptr) {
-      if (existing->stamp[local] == pass_) return;
-      // Decided once per pass, whether updated or not (occluded, outside the field of view):
-      // the rays crowd near the sensor and cross the cells behind each surface many times.
-      existing->stamp[local] = pass_;
-    }
-
-    const Eigen::Vector2d c = grid_.cellCenter(ix, iy) - origin_;
-    const float cx = static_cast<float>(c.x()), cy = static_cast<float>(c.y());
+  // Cell (cx, cy) from the sensor, local index `local` of partition (px, py), which is p or
+  // absent (p == nullptr, allocated here when the cell gets a value).
+  void updateCell(TsdGrid::Partition*& p, int px, int py, int local, float cx, float cy, const RayFrame& ray) {
     const float along = ray.dx * cx + ray.dy * cy, across = ray.dx * cy - ray.dy * cx;
-    const float dist = std::sqrt(along * along + across * across);
+    const float dist2 = along * along + across * across;
+    const float dist = std::sqrt(dist2);
     float rel;
     if (along > kSeriesMinRatio * std::abs(across)) {
       // Offset of the cell from the ray: atan(x), |x| < 1 / kSeriesMinRatio, by its series
@@ -195,7 +269,7 @@ class PassIntegrator {
       rel -= kTwoPi * std::floor(rel / kTwoPi);  // [0, 2 pi)
     }
     float u = rel * inv_increment_;
-    if (!full_circle_ && u > static_cast<float>(beam_count_ - 1) + 0.5f) {
+    if (!full_circle_ && u > u_max_) {
       // Past the last beam, or just below the first one (negative angle, wrapped).
       const float below = (kTwoPi - rel) * inv_increment_;
       if (below > 0.5f) return;
@@ -203,67 +277,35 @@ class PassIntegrator {
     }
     int i0 = static_cast<int>(std::floor(u));
     const float f = u - static_cast<float>(i0);
-    int i1 = i0 + 1;
-    if (full_circle_) {
-      i0 %= beam_count_;
-      i1 %= beam_count_;
-    }
-    const Beam b0 = beam(i0), b1 = beam(i1);
-    const bool out0 = !full_circle_ && i0 < 0, out1 = !full_circle_ && i1 >= beam_count_;
-
-    float surface = -1.0f;  // range of the surface that decides this cell, < 0 for none
-    float free_to = -1.0f;  // else: the cell is free up to this distance
-    float incidence = 1.0f;  // |cos| of the angle between the ray and the surface normal
-    if (b0.kind == Beam::kSurface && b1.kind == Beam::kSurface) {
-      const float r0 = b0.range, r1 = b1.range;
-      const float pair = pair_cos_[i0];
-      if (pair > 0.0f) {
-        surface = r0 + f * (r1 - r0);
-        incidence = pair;
-      } else {
-        surface = std::min(r0, r1);
-      }
-    } else if (b0.kind == Beam::kSurface || b1.kind == Beam::kSurface) {
-      const bool s0 = b0.kind == Beam::kSurface;
-      // Next to the edge of the field of view only the beam's own half-sector belongs to it.
-      if ((s0 && out1 && f > 0.5f) || (!s0 && out0 && f < 0.5f)) return;
-      surface = s0 ? b0.range : b1.range;
-    } else if (b0.kind == Beam::kFree && b1.kind == Beam::kFree) {
-      free_to = std::min(b0.range, b1.range);
-    } else if ((b0.kind == Beam::kFree && out1 && f <= 0.5f) ||
-               (b1.kind == Beam::kFree && out0 && f >= 0.5f)) {
-      free_to = b0.kind == Beam::kFree ? b0.range : b1.range;
-    }
-
+    if (full_circle_ && i0 >= beam_count_) i0 -= beam_count_;  // u < beam_count_ + a rounding
+    const Gap& gap = gaps_[static_cast<size_t>(i0 + 1)];
+    if (gap.kind == Gap::kNone || f < gap.f_min || f > gap.f_max) return;
     float sdf;
-    if (surface >= 0.0f) {
+    float incidence = 1.0f;  // |cos| of the angle between the ray and the surface normal
+    if (gap.kind == Gap::kSurface) {
       // Distance along the ray times the incidence: the distance to the surface across it, so
       // a wall seen at a grazing angle still gets a band truncation_m thick (a projective band
       // would shrink to a sliver thinner than a cell).
-      sdf = (surface - dist) * incidence;
+      incidence = gap.incidence;
+      sdf = (gap.range + f * gap.range_slope - dist) * incidence;
       if (sdf < -truncation_) return;  // occluded: tells nothing
       if (sdf > truncation_) sdf = truncation_;
-    } else if (free_to >= 0.0f && dist <= free_to) {
-      sdf = truncation_;
+    } else if (dist <= gap.range) {
+      sdf = truncation_;  // proven free space
     } else {
       return;
     }
 
-    TsdGrid::Partition* p = existing;
     if (p == nullptr) {
       p = &grid_.partitionForWrite(px, py);
-      cached_ = p;
       ++partitions_allocated_;
-      p->stamp[local] = pass_;
+      p->stamp[static_cast<size_t>(local)] = pass_;
     }
-    float& tsd = p->tsd_m[local];
-    float& w = p->weight[local];
+    float& tsd = p->tsd_m[static_cast<size_t>(local)];
+    float& w = p->weight[static_cast<size_t>(local)];
     // Grazing observations are less certain: they weigh as their incidence.
     float w_obs = incidence;
-    if (full_weight_range_ > 0.0f && dist > full_weight_range_) {
-      const float q = full_weight_range_ / dist;
-      w_obs *= q * q;
-    }
+    if (full_weight_range_ > 0.0f && dist > full_weight_range_) w_obs *= full_weight_range2_ / dist2;
     const bool guarded = w >= guard_ratio_ * w_obs;
     if (std::isnan(tsd)) {
       tsd = sdf;
@@ -297,13 +339,13 @@ class PassIntegrator {
   float full_weight_range_;
   float guard_ratio_;
   uint32_t pass_;
+  float full_weight_range2_;
   std::vector<Beam> beams_;
   std::vector<float> pair_cos_;
+  std::vector<Gap> gaps_;  // gaps_[i0 + 1]: the cells between beams i0 and i0 + 1
+  float u_max_ = 0.0f;     // beam positions above this lie past the last beam (or wrapped)
   int cells_updated_ = 0;
   int partitions_allocated_ = 0;
-  // Last partition looked up by updateCell (nullptr: not allocated yet).
-  int cached_px_ = std::numeric_limits<int>::min(), cached_py_ = std::numeric_limits<int>::min();
-  TsdGrid::Partition* cached_ = nullptr;
 };
 
 }  // namespace
@@ -355,12 +397,19 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
     return start;
   };
 
+  // Cosine and sine of k / kMaxSubRays beam increments, the sub-rays' turns from their beam.
+  double sub_cos[kMaxSubRays], sub_sin[kMaxSubRays];
+  for (int k = 0; k < kMaxSubRays; ++k) {
+    sub_cos[k] = std::cos(g.angle_increment_rad * k / kMaxSubRays);
+    sub_sin[k] = std::sin(g.angle_increment_rad * k / kMaxSubRays);
+  }
   for (int i = 0; i < n; ++i) {
     const double len_i = walk_length(i);
     if (len_i <= 0.0) continue;
     ++result.beams_used;
     const double angle_i = T_map_sensor.theta + g.angleOf(i);
-    pass.walkRay(angle_i, len_i, std::max(band_start(len_i), beam_start(i)));
+    const double cos_i = std::cos(angle_i), sin_i = std::sin(angle_i);
+    pass.walkRay(angle_i, cos_i, sin_i, len_i, std::max(band_start(len_i), beam_start(i)));
     // Sub-rays towards the next beam so that no cell between two beams is skipped where the
     // beams are farther apart than a cell (the projective update then assigns each such cell
     // to its nearest beam).
@@ -368,12 +417,16 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
     if (next < 0) continue;
     const double len_next = walk_length(next);
     if (len_next <= 0.0) continue;
+    // Between two returns of one surface a sub-ray walks to the surface interpolated at its
+    // bearing (the cells' own ranges, see Gap), else to the shorter beam's length.
+    const bool one_surface = pass.oneSurface(i);
     const double len = std::min(len_i, len_next);
+    const double len_far = one_surface ? std::max(len_i, len_next) : len;
     // Binary subdivision of the gap: the rays of level l (2^l rays per gap) are 2^-l of the beam
     // increment apart, and a ray first added at level l starts only where level l - 1 leaves
     // more than kSubRaySpacing cells between its rays (near the sensor the beams already cover
     // every cell, so walking there again is wasted work).
-    const double spacing_at_end = len * std::abs(g.angle_increment_rad) / cell;
+    const double spacing_at_end = len_far * std::abs(g.angle_increment_rad) / cell;
     int levels = 0;
     while ((1 << levels) < kMaxSubRays && spacing_at_end / (1 << levels) > kSubRaySpacing) ++levels;
     const int sub = 1 << levels;
@@ -383,7 +436,11 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
       // Where the rays of level - 1 are kSubRaySpacing cells apart, less a margin of two cells.
       const double start = std::max(0.0, kSubRaySpacing * cell * (1 << (level - 1)) /
                                              std::abs(g.angle_increment_rad) - 2.0 * cell);
-      pass.walkRay(angle_i + g.angle_increment_rad * j / sub, len, std::max(start, band_start(len)));
+      // The sub-ray's direction: the beam's turned by j / sub increments.
+      const int k = j * (kMaxSubRays / sub);
+      const double len_j = one_surface ? len_i + (len_next - len_i) * j / sub : len;
+      pass.walkRay(angle_i + g.angle_increment_rad * j / sub, cos_i * sub_cos[k] - sin_i * sub_sin[k],
+                   sin_i * sub_cos[k] + cos_i * sub_sin[k], len_j, std::max(start, band_start(len_j)));
     }
   }
   result.cells_updated = pass.cellsUpdated();

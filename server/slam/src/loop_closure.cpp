@@ -7,6 +7,8 @@
 #include <limits>
 #include <sstream>
 
+#include "tsdslam/slam/fast_math.hpp"
+
 namespace tsdslam::slam {
 
 std::string RefinementConfig::validate() const {
@@ -155,6 +157,7 @@ VirtualScan RenderClouds(const std::vector<std::pair<const ScanCloud*, Pose2>>& 
   model.hits.assign(static_cast<size_t>(rays), RayHit{});
   // The nearest point per ray (z-buffer), as (cloud, point); hits are filled in at the end.
   std::vector<std::pair<int, int>> nearest(static_cast<size_t>(rays), {-1, -1});
+  const double inv_increment = 1.0 / model.geometry.angle_increment_rad;
   for (size_t c = 0; c < clouds.size(); ++c) {
     const ScanCloud* cloud = clouds[c].first;
     const Pose2 T_view_sensor = Between(T_map_view, clouds[c].second);
@@ -165,7 +168,10 @@ VirtualScan RenderClouds(const std::vector<std::pair<const ScanCloud*, Pose2>>& 
       const Eigen::Vector2d nq = R * cloud->normals_sensor[k];
       const double range = q.norm();
       if (range < 1e-3 || range > max_range_m || nq.dot(q) >= 0.0) continue;  // facing away
-      const long j = std::lround((std::atan2(q.y(), q.x()) + M_PI) / model.geometry.angle_increment_rad) % rays;
+      // The ray nearest the point's bearing (FastAtan2's 1.2e-5 rad against rays 2 pi / rays
+      // apart: only a point within that of the middle between two rays can go to the other).
+      int j = static_cast<int>((FastAtan2(static_cast<float>(q.y()), static_cast<float>(q.x())) + M_PI) * inv_increment + 0.5);
+      if (j >= rays) j -= rays;
       RayHit& hit = model.hits[static_cast<size_t>(j)];
       if (hit.hit && hit.range_m <= range) continue;
       hit.hit = true;

@@ -41,7 +41,8 @@ class ModelIndex {
         cos_step_(std::cos(increment_)),
         // 0.4 instead of 0.5 beams: margin for FastAtan2's error in picking the centre beam.
         sin_first_(std::sin(0.4f * increment_)),
-        cos_first_(std::cos(0.4f * increment_)) {}
+        cos_first_(std::cos(0.4f * increment_)),
+        max_window_(full_circle_ ? std::clamp(n_ / 2, 1, 64) : 64) {}
 
   int nearest(const Eigen::Vector2d& x, double gate) const {
     const Eigen::Vector2d v = x - origin_;
@@ -58,7 +59,8 @@ class ModelIndex {
     }
     // Beams a gate's width away at this distance: gate / dist radians (>= atan(gate / dist), the
     // exact half-angle, and no atan2 per point and iteration).
-    const int window = std::clamp(static_cast<int>(std::ceil(gate / (dist * increment_))), 1, 64);
+    // (At most half the circle either way, so that j below needs one wrap at most.)
+    const int window = std::clamp(static_cast<int>(std::ceil(gate / (dist * increment_))), 1, max_window_);
     // Outward from the centre beam: a hit on a beam |k| beams off x's bearing lies at least
     // dist * sin((|k| - 1/2) increment) from x (x's distance to that ray; the bound uses 0.4), so
     // the search stops as soon as that bound exceeds the best match found: the same answer as
@@ -80,7 +82,8 @@ class ModelIndex {
       for (int sign = (k == 0 ? 1 : -1); sign <= 1; sign += 2) {
         int j = center + sign * k;
         if (full_circle_) {
-          j = (j % n_ + n_) % n_;
+          if (j < 0) j += n_;
+          else if (j >= n_) j -= n_;
         } else if (j < 0 || j >= n_) {
           continue;
         }
@@ -104,6 +107,7 @@ class ModelIndex {
   int n_;
   bool full_circle_;
   float sin_step_, cos_step_, sin_first_, cos_first_;
+  int max_window_;
 };
 
 }  // namespace

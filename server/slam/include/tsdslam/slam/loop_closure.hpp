@@ -22,8 +22,8 @@
 // each return): tracking needs a consistent map around the robot; the whole map is rebuilt at
 // the end when a map is wanted (finish()). After the last scan, RefinementConfig adds dense
 // short matches between all nearby poses and optimizes once more.
-// Measured here (README has the commands): intel 0.0449 m / 0.57 deg (0.0619 m without loop
-// closure), 286 closures; aces 0.0648 m / 0.53 deg (1.60 m without: its 150 m first loop
+// Measured here (README has the commands): intel 0.0447 m / 0.57 deg (0.0563 m without loop
+// closure), 286 closures; aces 0.0607 m / 0.60 deg (1.19 m without: its 150 m first loop
 // returns metres off, hence the wide two-level search); csail-raw about 60 % as fast as without
 // loop closure, the difference mostly in rebuilds and the refinement (the "time:" line of
 // tsdslam-offline).
@@ -143,10 +143,10 @@ struct LoopClosureConfig {
 /// heading), and every accepted match becomes a robust edge of the pose graph, which is then
 /// optimized once more. Loop closure during the run keeps tracking on a consistent map with a
 /// few wide searches; this adds the dense web of short, well-overlapping matches that a
-/// revisit offers (intel 4,880 of them, aces 1,478), which the online closures leave out. On
-/// aces its revisit relations fall from 0.072 m to 0.058 m, relations between scans ten apart
-/// from 0.125 m to 0.109 m (tsdslam-eval --by-kind), all 0.0770 -> 0.0648 m; intel 0.0457 ->
-/// 0.0449 m. Needs
+/// revisit offers (intel 4,881 of them, aces 1,385), which the online closures leave out. On
+/// aces its revisit relations fall from 0.069 m to 0.056 m, relations between scans ten apart
+/// from 0.113 m to 0.097 m (tsdslam-eval --by-kind), all 0.0722 -> 0.0607 m; intel 0.0455 ->
+/// 0.0447 m. Needs
 /// loop_closure.enabled (the graph). With every partner instead of the nearest 8 (`--config`
 /// with `refinement: {max_pairs_per_node: 1000}`, 2.2x the matches): aces 0.0591 m, intel
 /// 0.0443 m, for 0.8 s and 4.6 s (measured before the search windows were sized through the
