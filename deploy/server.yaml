@@ -222,6 +222,10 @@ loop_closure:
   lost_min_failed_registrations: 2
   # ... may search up to this half-width (0: never beyond max_window_translation_m)
   lost_max_window_translation_m: 4.5
+  # a registration also counts as failed there when more than this fraction of its returns contradict the map (0: failed ones only) ...
+  lost_min_contradiction_ratio: 0.5
+  # ... while ICP matched less than this fraction of the scan
+  lost_max_inlier_ratio: 0.35
   # a window wider than this many coarse steps is first searched at steps of this fraction of it (0: one level)
   wide_steps: 12
   # a match is accepted with at least this fraction of the scan matched ...

@@ -168,7 +168,7 @@ TEST(Accuracy, Intel) {
 // ACES: long corridors seen end-on, a 150 m first loop. Measured: 0.0607 m, 0.60 deg (0.0722 m
 // before the final refinement), 34 loops closed (1.19 m without loop closure: most of its
 // relations are revisits). The unmoved log is one draw of a chaotic run: the twelve frames of
-// deploy/shifted-frames.sh score 0.0564 - 0.0702 m (mean 0.0615 m), hence the bound.
+// deploy/shifted-frames.sh score 0.0579 - 0.0653 m (mean 0.0618 m), hence the bound.
 TEST(Accuracy, Aces) {
   const LogRun run = RunLog("aces");
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
@@ -208,8 +208,8 @@ TEST(Accuracy, IntelShiftedFrameScoresTheSame) {
   }
 }
 
-// Measured: 0.0583 m and 0.0567 m (base 0.0607 m); deploy/shifted-frames.sh's twelve frames
-// 0.0564 - 0.0702 m; the script writes each moved log
+// Measured: 0.0629 m and 0.0599 m (base 0.0607 m); deploy/shifted-frames.sh's twelve frames
+// 0.0579 - 0.0653 m; the script writes each moved log
 // as text at 6 decimals, the test moves it in memory, so the same frame can score differently.
 TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
   const LogRun base = RunLog("aces");
@@ -222,17 +222,21 @@ TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
   }
 }
 
-// The first of the moved frames (kShifts, moved in memory): a closure moves nodes of aces' first
-// loop far, leaving them too far from where the first pass mapped them for the final
-// refinement's ICP. The nodes such a closure moved more than 1 m search for loops again
-// (loop_closure.retry_min_correction_m) and close them. Measured: 0.0583 m with the retry,
-// 0.2754 m without. (Which frame needs the retry is chaotic: before the integrator's sparser
-// sub-rays it was the twelfth of deploy/shifted-frames.sh, 0.0839 m against 1.54 m without.)
+// Aces in a frame moved by (0.005 m, 0, -0.002 rad), in memory (the seventh of
+// deploy/shifted-frames.sh's frames, which that script rounds through text): a closure moves
+// nodes of aces' first loop far, leaving them too far from where the first pass mapped them for
+// the final refinement's ICP. The nodes such a closure moved more than 1 m search for loops
+// again (loop_closure.retry_min_correction_m) and close them. Measured: 0.0683 m with the retry
+// (97 nodes retried), 0.1471 m without; 1.4644 m without the contradicting registrations that
+// count towards a lost robot's wider search (AcesEverySecondScan). Which frame needs the retry is
+// chaotic: it was kShifts[0] before those registrations counted, the twelfth frame of the
+// script before session 11's integration change.
 TEST(Accuracy, AcesFrameThatNeedsTheRetry) {
-  const LogRun run = RunLog("aces", kShifts[0]);
+  const slam::Pose2 frame{0.005, 0.0, -0.002};
+  const LogRun run = RunLog("aces", frame);
   slam::LoopClosureConfig no_retry;
   no_retry.retry_min_correction_m = 0.0;
-  const LogRun without = RunLog("aces", kShifts[0], true, no_retry);
+  const LogRun without = RunLog("aces", frame, true, no_retry);
   RecordProperty("translation_mean_m", std::to_string(run.errors.translation_mean_m));
   RecordProperty("without_retry_m", std::to_string(without.errors.translation_mean_m));
   RecordProperty("nodes_retried", run.stats.loop_retries);
@@ -240,13 +244,13 @@ TEST(Accuracy, AcesFrameThatNeedsTheRetry) {
   EXPECT_LT(run.errors.translation_mean_m, 0.1);
   EXPECT_LT(run.errors.rotation_mean_deg, 0.7);
   EXPECT_GT(run.stats.loop_retries, 0);
-  EXPECT_GT(without.errors.translation_mean_m, 0.2);
+  EXPECT_GT(without.errors.translation_mean_m, 0.12);
 }
 
 // The same logs with other draws of their synthetic odometry (SyntheticOdometry): a log of
 // another building comes with other odometry errors, and with them the drift around aces' 150 m
 // first loop differs by metres. Prints one line per draw (`ctest -R OtherOdometryDraws -V`).
-// Measured: intel draws 1 - 3 0.0452 - 0.0478 m; aces 9 of 10 draws 0.060 - 0.075 m, draw 5
+// Measured: intel draws 1 - 3 0.0452 - 0.0478 m; aces 9 of 10 draws 0.057 - 0.075 m, draw 5
 // 3.51 m (it comes back to the start of its first loop 8.5 m off, beyond the widest window,
 // 4.5 m). Without the free-space check, the several candidates of a wide window, the windows
 // sized through the graph and the retry of the nodes a closure moved far (the test runs that
@@ -281,31 +285,35 @@ TEST(Accuracy, OtherOdometryDraws) {
 // first loop with more drift than the closure window's cap of 3 m; a robot that failed to
 // register twice since its last closure searches up to 4.5 m
 // (loop_closure.lost_max_window_translation_m), and windows sized by the driving through the
-// graph (window_from_graph) reach it too. Whether a run gets there is chaotic at this spacing, so
-// the test takes the median of three frames (unmoved and kShifts), scored over the relations
-// whose scans are kept. Measured: 2.3834, 0.0700 and 0.0835 m (the unmoved frame accepts
-// registrations that contradict the map instead of failing them and never searches wide);
-// 2.3643, 1.2645 and 0.1283 m with the wider search, the graph-sized windows and the retry all
-// off. (Before the integrator's sparser sub-rays: 0.0955, 0.1176 and 0.0752 m.)
+// graph (window_from_graph) reach it too. Coming back, ICP may settle on a poor fit instead of
+// failing: a registration that matched under 35 % of the scan while more than half its returns
+// contradict the map counts as failed there (loop_closure.lost_min_contradiction_ratio). Three
+// frames (unmoved and kShifts), scored over the relations whose scans are kept. Measured:
+// 0.0735, 0.0700 and 0.0835 m; the unmoved frame 2.3834 m when only failed registrations count
+// (its loop stays open); 2.36, 1.26 and 0.128 m with the wider search, the graph-sized windows
+// and the retry all off. (Before session 11's integration change: 0.0955, 0.1176 and 0.0752 m.)
 TEST(Accuracy, AcesEverySecondScanClosesItsFirstLoop) {
   slam::LoopClosureConfig narrow;
   narrow.lost_max_window_translation_m = 0.0;
   narrow.window_from_graph = false;
   narrow.retry_min_correction_m = 0.0;
   const slam::Pose2 frames[] = {{}, kShifts[0], kShifts[1]};
-  std::vector<double> with, without;
-  for (const slam::Pose2& frame : frames) {
-    const LogRun run = RunLog("aces", frame, true, {}, 2);
+  std::vector<double> without;
+  for (size_t k = 0; k < std::size(frames); ++k) {
+    const LogRun run = RunLog("aces", frames[k], true, {}, 2);
+    RecordProperty("translation_mean_m_" + std::to_string(k), std::to_string(run.errors.translation_mean_m));
     EXPECT_GT(run.errors.relations_matched, 500);
-    with.push_back(run.errors.translation_mean_m);
-    without.push_back(RunLog("aces", frame, true, narrow, 2).errors.translation_mean_m);
+    EXPECT_LT(run.errors.translation_mean_m, 0.15);
+    without.push_back(RunLog("aces", frames[k], true, narrow, 2).errors.translation_mean_m);
   }
-  std::sort(with.begin(), with.end());
   std::sort(without.begin(), without.end());
-  RecordProperty("median_translation_mean_m", std::to_string(with[1]));
   RecordProperty("median_without_wider_search_m", std::to_string(without[1]));
-  EXPECT_LT(with[1], 0.15);
   EXPECT_GT(without[1], 0.3);
+  slam::LoopClosureConfig failed_only;
+  failed_only.lost_min_contradiction_ratio = 0.0;
+  const LogRun unmoved = RunLog("aces", {}, true, failed_only, 2);
+  RecordProperty("failed_registrations_only_m", std::to_string(unmoved.errors.translation_mean_m));
+  EXPECT_GT(unmoved.errors.translation_mean_m, 0.5);
 }
 
 // A robot driving backwards: its laser looks where it came from, so each scan sees what the

@@ -249,6 +249,12 @@ TEST(LoopClosure, FreeSpaceCandidateAndRetrySettingsAreValidated) {
   EXPECT_NE(config.validate().find("weak_direction_ratio"), std::string::npos);
   config.weak_direction_ratio = std::nan("");
   EXPECT_NE(config.validate().find("weak_direction_ratio"), std::string::npos);
+  config = LoopClosureConfig{};
+  config.lost_min_contradiction_ratio = -0.1;
+  EXPECT_NE(config.validate().find("lost_min_contradiction_ratio"), std::string::npos);
+  config = LoopClosureConfig{};
+  config.lost_max_inlier_ratio = std::nan("");
+  EXPECT_NE(config.validate().find("lost_max_inlier_ratio"), std::string::npos);
 }
 
 }  // namespace

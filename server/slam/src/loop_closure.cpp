@@ -41,6 +41,9 @@ std::string LoopClosureConfig::validate() const {
     why << "rebuild thresholds must be >= 0";
   else if (lost_min_failed_registrations < 1 || !(lost_max_window_translation_m >= 0.0))
     why << "lost_min_failed_registrations must be >= 1 and lost_max_window_translation_m >= 0";
+  else if (!(lost_min_contradiction_ratio >= 0.0 && lost_min_contradiction_ratio <= 1.0 &&
+             lost_max_inlier_ratio >= 0.0 && lost_max_inlier_ratio <= 1.0))
+    why << "lost_min_contradiction_ratio and lost_max_inlier_ratio outside [0, 1]";
   else if (!(max_free_space_conflict_ratio >= 0.0 && free_space_margin_m >= 0.0))
     why << "max_free_space_conflict_ratio and free_space_margin_m must be >= 0";
   else if (wide_candidates < 1 || !(wide_candidate_spacing_m >= 0.0))

@@ -82,11 +82,12 @@ RayHit CastRay(const TsdGrid& grid, const Eigen::Vector2d& origin_map,
       continue;
     }
     // Walk the cells of this partition.
+    const float* tsd = part->tsd_m.data();
     while (true) {
-      const float sdf = part->tsd_m[grid.localIndex(ix, iy)];
-      // Ray parameter of the cell centre's projection on the ray.
-      const double tc = (ix + 0.5 - gx) * dx + (iy + 0.5 - gy) * dy;
+      const float sdf = tsd[grid.localIndex(ix, iy)];
       if (!std::isnan(sdf)) {
+        // Ray parameter of the cell centre's projection on the ray.
+        const double tc = (ix + 0.5 - gx) * dx + (iy + 0.5 - gy) * dy;
         if (!std::isnan(prev_sdf) && prev_sdf > 0.0f && sdf < 0.0f) {
           // Zero crossing between the two cell centres' projections on the ray: linear in the
           // cell values first, then refined on the bilinear field sampled on the ray itself

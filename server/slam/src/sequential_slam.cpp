@@ -99,7 +99,15 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     ScopedTimer timer(&stats_.localize_s);
     result.localize = self.localizer.localize(grid_, scan);
   }
-  if (!result.localize.seeded && !result.localize.registration.accepted) ++self.failed_since_closure;
+  {
+    // Failed, or a poor fit that contradicts the map: evidence of being lost (see
+    // LoopClosureConfig::lost_min_contradiction_ratio).
+    const LoopClosureConfig& lc = config_.loop_closure;
+    const Registration& reg = result.localize.registration;
+    const bool contradicted = lc.lost_min_contradiction_ratio > 0.0 && reg.inlier_ratio < lc.lost_max_inlier_ratio &&
+                              result.localize.contradiction_ratio > lc.lost_min_contradiction_ratio;
+    if (!result.localize.seeded && (!reg.accepted || contradicted)) ++self.failed_since_closure;
+  }
   self.started = true;
   const bool loops = config_.loop_closure.enabled;
   if (loops && self.last_node >= 0) {

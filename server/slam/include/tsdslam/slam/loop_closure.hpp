@@ -71,9 +71,16 @@ struct LoopClosureConfig {
   /// the robot's last closure: a robot coming back to mapped ground with more drift than the cap
   /// (aces with every second scan, `ctest -R AcesEverySecondScan`) contradicts the map there and
   /// fails to register; its window may then grow to lost_max_window_translation_m (0: never).
-  /// Full intel and aces never fail a registration, so they are unaffected.
   int lost_min_failed_registrations = 2;
   double lost_max_window_translation_m = 4.5;
+  /// A registration also counts as failed here when ICP matched less than
+  /// lost_max_inlier_ratio of the scan while more than lost_min_contradiction_ratio of its
+  /// returns contradict the map's free space (the localizer's contradiction check, which runs
+  /// with its registration guard): back on mapped ground with drift, ICP can settle on a poor fit
+  /// instead of failing (0: failed registrations only). Only the window's cap changes, so runs
+  /// whose windows never reach it are unchanged (intel, aces and csail-raw byte for byte).
+  double lost_min_contradiction_ratio = 0.5;
+  double lost_max_inlier_ratio = 0.35;
   /// A window wider than this many coarse steps of the correlative search is searched first at
   /// steps of this fraction of it, then at the usual steps around the best pose (0: one level).
   int wide_steps = 12;
