@@ -183,7 +183,7 @@ loop_closure:
   lost_min_failed_registrations: 2
   # ... may search up to this half-width (0: never beyond max_window_translation_m)
   lost_max_window_translation_m: 4.5
-  # a registration also counts as failed there when more than this fraction of its returns contradict the map (0: failed ones only) ...
+  # a registration also counts as failed there when more than this fraction of its returns contradict the map (0: failed ones only; needs the localizer's contradiction check, which runs with its guard) ...
   lost_min_contradiction_ratio: 0.5
   # ... while ICP matched less than this fraction of the scan
   lost_max_inlier_ratio: 0.35

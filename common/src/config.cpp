@@ -138,7 +138,7 @@ std::vector<Field> Fields(slam::SlamConfig* c) {
       Bind("loop_closure", "max_window_rotation_rad", &lc.max_window_rotation_rad, "cap of the search half-angle"),
       Bind("loop_closure", "lost_min_failed_registrations", &lc.lost_min_failed_registrations, "a robot that failed to register this many scans since its last closure ..."),
       Bind("loop_closure", "lost_max_window_translation_m", &lc.lost_max_window_translation_m, "... may search up to this half-width (0: never beyond max_window_translation_m)"),
-      Bind("loop_closure", "lost_min_contradiction_ratio", &lc.lost_min_contradiction_ratio, "a registration also counts as failed there when more than this fraction of its returns contradict the map (0: failed ones only) ..."),
+      Bind("loop_closure", "lost_min_contradiction_ratio", &lc.lost_min_contradiction_ratio, "a registration also counts as failed there when more than this fraction of its returns contradict the map (0: failed ones only; needs the localizer's contradiction check, which runs with its guard) ..."),
       Bind("loop_closure", "lost_max_inlier_ratio", &lc.lost_max_inlier_ratio, "... while ICP matched less than this fraction of the scan"),
       Bind("loop_closure", "wide_steps", &lc.wide_steps, "a window wider than this many coarse steps is first searched at steps of this fraction of it (0: one level)"),
       Bind("loop_closure", "min_inlier_ratio", &lc.min_inlier_ratio, "a match is accepted with at least this fraction of the scan matched ..."),

@@ -411,8 +411,8 @@ IntegrationResult Integrate(TsdGrid& grid, const LaserScan& raw_scan, const Pose
     const double cos_i = std::cos(angle_i), sin_i = std::sin(angle_i);
     pass.walkRay(angle_i, cos_i, sin_i, len_i, std::max(band_start(len_i), beam_start(i)));
     // Sub-rays towards the next beam so that no cell between two beams is skipped where the
-    // beams are farther apart than a cell (the projective update then assigns each such cell
-    // to its nearest beam).
+    // beams are farther apart than kSubRaySpacing cells (each such cell then takes its value
+    // from the gap it lies in, see Gap).
     const int next = (i + 1 < n) ? i + 1 : (g.isFullCircle() ? 0 : -1);
     if (next < 0) continue;
     const double len_next = walk_length(next);
