@@ -139,6 +139,8 @@ correlative:
   fine_step_m: 0.02
   # fine angular step
   fine_step_rad: 0.005
+  # the fine search spans this fraction of a coarse step on each side of a candidate (0.6: a fifth of the fine work)
+  fine_window_fraction: 1
   # the fine search reads the likelihood field bilinearly (smooth in the pose) instead of at the point's cell
   interpolate_fine: true
   # coarse candidates refined at the fine level
@@ -245,6 +247,8 @@ refinement:
   radius_m: 3
   # ... at most this many, the nearest
   max_pairs_per_node: 8
+  # ... skipping partners of one robot fewer than this many nodes from one taken (0: off)
+  partner_spacing_nodes: 0
   # a partner's submap: its scan and this many of its robot's scans on each side
   submap_half_nodes: 2
   # scan points per match at most, evenly subsampled

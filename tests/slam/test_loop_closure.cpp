@@ -111,6 +111,9 @@ TEST(Refinement, BadSettingsAreNamedAndNoGraphMeansNoRefinement) {
   config = RefinementConfig{};
   config.max_points = 5;
   EXPECT_NE(config.validate().find("max_points"), std::string::npos);
+  config = RefinementConfig{};
+  config.partner_spacing_nodes = -1;
+  EXPECT_NE(config.validate().find("partner_spacing_nodes"), std::string::npos);
 
   SlamConfig slam_config;
   slam_config.refinement.max_rms_m = 0.0;

@@ -114,6 +114,29 @@ INSTANTIATE_TEST_SUITE_P(Office, OfficePipeline,
                          ::testing::Combine(::testing::ValuesIn(kOfficePlaces),
                                             ::testing::ValuesIn(kLargePerturbations)));
 
+// The correlative search's settings are checked, and a fine search over 0.6 of a coarse step
+// around each candidate (correlative.fine_window_fraction, a fifth of the fine work) still brings
+// the largest combined perturbation within ICP's reach at each place.
+TEST_F(OfficeMap, NarrowerFineWindowStillRecoversTheLargestPerturbation) {
+  CorrelativeConfig config = test::WideCorrelative();
+  EXPECT_TRUE(config.validate().empty());
+  config.fine_window_fraction = 0.0;
+  EXPECT_NE(config.validate().find("fine_window_fraction"), std::string::npos);
+  config.fine_window_fraction = 0.6;
+  ASSERT_TRUE(config.validate().empty());
+  for (const Place& place : kOfficePlaces) {
+    const LaserScan scan = ScanAt(place.pose, 77);
+    const test::PipelineResult r =
+        test::RegisterPipeline(*grid_, scan, Perturb(place.pose, {0.35, -0.35, 15.0}), config);
+    ASSERT_TRUE(r.registration.accepted) << place.name << ": " << r.registration.failure;
+    const double error_m = test::TranslationError(r.registration.T_map_sensor, place.pose);
+    RecordProperty(std::string("error_um_") + (place.name[0] == 'c' ? "corridor" : place.name[0] == 's' ? "south" : "north"),
+                   static_cast<int>(1e6 * error_m));
+    EXPECT_LT(error_m, 0.02) << place.name;
+    EXPECT_LT(test::RotationErrorDeg(r.registration.T_map_sensor, place.pose), 0.5) << place.name;
+  }
+}
+
 // ICP alone, from within its correspondence gate.
 const Perturbation kSmallPerturbations[] = {
     {0.05, -0.04, 1.0}, {0.1, 0.0, 0.0}, {0.0, 0.0, 2.0}, {-0.06, 0.08, -1.0}};

@@ -13,6 +13,7 @@ std::string CorrelativeConfig::validate() const {
   else if (!(coarse_step_m > 0 && coarse_step_rad > 0 && fine_step_m > 0 && fine_step_rad > 0)) why << "steps must be positive";
   else if (fine_step_m > coarse_step_m || fine_step_rad > coarse_step_rad) why << "fine steps must not exceed coarse steps";
   else if (candidates < 1) why << "candidates below 1";
+  else if (!(fine_window_fraction > 0.0 && fine_window_fraction <= 4.0)) why << "fine_window_fraction outside (0, 4]";
   else if (max_points < 3) why << "max_points below 3";
   return why.str();
 }
@@ -244,7 +245,8 @@ CorrelativeResult MatchCorrelative(const std::vector<Eigen::Vector2d>& points_se
   Candidate best{-1e300, T_map_sensor_guess};
   for (const Candidate& c : coarse_best) {
     const std::vector<Candidate> refined =
-        Search(fine, pts, c.pose, T_map_sensor_guess, config.coarse_step_m, config.coarse_step_rad,
+        Search(fine, pts, c.pose, T_map_sensor_guess, config.fine_window_fraction * config.coarse_step_m,
+               config.fine_window_fraction * config.coarse_step_rad,
                config.fine_step_m, config.fine_step_rad, 1, config, config.interpolate_fine);
     if (!refined.empty() && refined.front().score > best.score) best = refined.front();
   }

@@ -15,6 +15,7 @@ std::string RefinementConfig::validate() const {
   std::ostringstream why;
   if (!(radius_m > 0.0)) why << "radius_m must be positive";
   else if (max_pairs_per_node < 1) why << "max_pairs_per_node below 1";
+  else if (partner_spacing_nodes < 0) why << "partner_spacing_nodes below 0";
   else if (submap_half_nodes < 0) why << "submap_half_nodes below 0";
   else if (max_points < 20) why << "max_points below 20";
   else if (!(min_inlier_ratio >= 0.0 && min_inlier_ratio <= 1.0)) why << "min_inlier_ratio outside [0, 1]";
@@ -189,7 +190,10 @@ VirtualScan RenderClouds(const std::vector<std::pair<const ScanCloud*, Pose2>>& 
     if (c < 0) continue;
     const ScanCloud& cloud = *clouds[static_cast<size_t>(c)].first;
     const Eigen::Matrix2d& R = R_map[static_cast<size_t>(c)];
-    model.hits[j].point_map = clouds[static_cast<size_t>(c)].second * cloud.points_sensor[static_cast<size_t>(k)];
+    // T_map_sensor * p as Pose2 computes it, from the rotation worked out once per cloud.
+    const Pose2& T = clouds[static_cast<size_t>(c)].second;
+    const Eigen::Vector2d& p = cloud.points_sensor[static_cast<size_t>(k)];
+    model.hits[j].point_map = {T.x + R(0, 0) * p.x() - R(1, 0) * p.y(), T.y + R(1, 0) * p.x() + R(0, 0) * p.y()};
     model.hits[j].normal_map = R * cloud.normals_sensor[static_cast<size_t>(k)];
   }
   return model;

@@ -22,9 +22,13 @@ void PoseGraph::addPrior(int node, const Pose2& T_map_node, const Eigen::Matrix3
 namespace {
 
 // Residual of T_i_j measured as Z: the pose of node j seen from i, compared with Z, in Z's frame.
-Eigen::Vector3d EdgeError(const Pose2& Ti, const Pose2& Tj, const Pose2& Z) {
-  const Pose2 E = Z.inverse() * Between(Ti, Tj);
+Eigen::Vector3d EdgeErrorFromInverse(const Pose2& Ti, const Pose2& Tj, const Pose2& Z_inverse) {
+  const Pose2 E = Z_inverse * Between(Ti, Tj);
   return {E.x, E.y, E.theta};
+}
+
+Eigen::Vector3d EdgeError(const Pose2& Ti, const Pose2& Tj, const Pose2& Z) {
+  return EdgeErrorFromInverse(Ti, Tj, Z.inverse());
 }
 
 double Chi2(const Eigen::Vector3d& e, const Eigen::Matrix3d& info) { return e.dot(info * e); }
@@ -45,9 +49,20 @@ PoseGraphOptimizeResult PoseGraph::optimize(const PoseGraphOptimizeConfig& confi
   PoseGraphOptimizeResult result;
   const int n = nodeCount();
   if (n == 0) return result;
+  // Per edge, what does not change from iteration to iteration: its measurement's inverse and
+  // rotation (the same values as worked out in each iteration).
+  std::vector<Pose2> z_inverse(edges_.size());
+  std::vector<Eigen::Matrix2d> z_rotation_t(edges_.size());
+  for (size_t q = 0; q < edges_.size(); ++q) {
+    z_inverse[q] = edges_[q].T_from_to.inverse();
+    z_rotation_t[q] = edges_[q].T_from_to.rotation().transpose();
+  }
   auto total_chi2 = [&]() {
     double chi2 = 0.0;
-    for (const PoseGraphEdge& e : edges_) chi2 += edgeChi2(e);
+    for (size_t q = 0; q < edges_.size(); ++q) {
+      const PoseGraphEdge& e = edges_[q];
+      chi2 += Chi2(EdgeErrorFromInverse(pose(e.from), pose(e.to), z_inverse[q]), e.information);
+    }
     return chi2;
   };
   result.initial_chi2 = total_chi2();
@@ -105,9 +120,9 @@ PoseGraphOptimizeResult PoseGraph::optimize(const PoseGraphOptimizeConfig& confi
       const PoseGraphEdge& edge = edges_[q];
       const Pose2& Ti = pose(edge.from);
       const Pose2& Tj = pose(edge.to);
-      const Eigen::Vector3d e = EdgeError(Ti, Tj, edge.T_from_to);
+      const Eigen::Vector3d e = EdgeErrorFromInverse(Ti, Tj, z_inverse[q]);
       // Jacobians of e = [Rz^T (Ri^T (tj - ti) - tz); thj - thi - thz].
-      const Eigen::Matrix2d RzT = edge.T_from_to.rotation().transpose();
+      const Eigen::Matrix2d& RzT = z_rotation_t[q];
       const Eigen::Matrix2d RiT = Ti.rotation().transpose();
       Eigen::Matrix2d dRiT;  // d(Ri^T)/d(theta_i)
       const double c = std::cos(Ti.theta), s = std::sin(Ti.theta);

@@ -32,6 +32,9 @@ struct CorrelativeConfig {
   bool interpolate_fine = true;
   /// Coarse candidates refined at the fine level.
   int candidates = 3;
+  /// The fine search around a coarse candidate spans this fraction of a coarse step on each
+  /// side (in translation and in heading).
+  double fine_window_fraction = 1.0;
   /// At most this many scan points enter the search (evenly subsampled).
   int max_points = 180;
   /// Gaussian prior towards the guess: the score (mean likelihood in [0, 1]) loses prior_weight

@@ -164,6 +164,9 @@ struct RefinementConfig {
   double radius_m = 3.0;
   /// ... at most this many of them, the nearest.
   int max_pairs_per_node = 8;
+  /// ... taken nearest first, skipping a partner of the same robot fewer than this many nodes
+  /// from one already taken (0: the nearest, whatever their overlap)
+  int partner_spacing_nodes = 0;
   /// A partner's submap: its scan and this many of its robot's nodes on each side.
   int submap_half_nodes = 2;
   /// Scan points per match at most, evenly subsampled: csail-raw's 361 beams take 0.8 - 0.9 s
