@@ -33,7 +33,9 @@ struct CorrelativeConfig {
   /// Coarse candidates refined at the fine level.
   int candidates = 3;
   /// The fine search around a coarse candidate spans this fraction of a coarse step on each
-  /// side (in translation and in heading).
+  /// side (in translation and in heading). At 0.6 (a fifth of the fine work) csail-raw replays
+  /// in 23.40 G instructions instead of 25.96 G, but one of aces' 12 moved frames
+  /// (deploy/shifted-frames.sh) fails at 2.22 m, so the default stays at 1.
   double fine_window_fraction = 1.0;
   /// At most this many scan points enter the search (evenly subsampled).
   int max_points = 180;

@@ -165,7 +165,10 @@ struct RefinementConfig {
   /// ... at most this many of them, the nearest.
   int max_pairs_per_node = 8;
   /// ... taken nearest first, skipping a partner of the same robot fewer than this many nodes
-  /// from one already taken (0: the nearest, whatever their overlap)
+  /// from one already taken, whose submap would nearly repeat that one's (0: the nearest,
+  /// whatever their overlap). At 3, csail-raw's refinement tries 2,635 pairs instead of 4,478
+  /// (24.54 G instructions instead of 25.96 G); intel 0.0442 m, aces 0.0632 m, and over 12 moved
+  /// frames means of 0.0464 m and 0.0625 m: neutral within the runs' chaos, so off.
   int partner_spacing_nodes = 0;
   /// A partner's submap: its scan and this many of its robot's nodes on each side.
   int submap_half_nodes = 2;
