@@ -138,6 +138,18 @@ TEST_F(OfficeMap, NarrowerFineWindowStillRecoversTheLargestPerturbation) {
     EXPECT_LT(error_m, 0.02) << place.name;
     EXPECT_LT(test::RotationErrorDeg(r.registration.T_map_sensor, place.pose), 0.5) << place.name;
   }
+  // The setting reaches the search: at 0.05 of a coarse step the fine level has no room left
+  // (no fine step fits), so the prealignment is a coarse candidate itself, whole coarse steps
+  // from the guess.
+  config.fine_window_fraction = 0.05;
+  for (const Place& place : kOfficePlaces) {
+    const Pose2 guess = Perturb(place.pose, {0.35, -0.35, 15.0});
+    const test::PipelineResult r = test::RegisterPipeline(*grid_, ScanAt(place.pose, 77), guess, config);
+    const double steps_x = (r.prealignment.T_map_sensor.x - guess.x) / config.coarse_step_m;
+    const double steps_y = (r.prealignment.T_map_sensor.y - guess.y) / config.coarse_step_m;
+    EXPECT_NEAR(steps_x, std::round(steps_x), 1e-6) << place.name;
+    EXPECT_NEAR(steps_y, std::round(steps_y), 1e-6) << place.name;
+  }
 }
 
 // ICP alone, from within its correspondence gate.

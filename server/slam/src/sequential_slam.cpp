@@ -497,27 +497,21 @@ RefinementResult SequentialSlam::refine() {
       const double d = (graph_.pose(j).translation() - T_map_node.translation()).norm();
       if (d <= rc.radius_m) partners.emplace_back(d, j);
     }
-    if (rc.partner_spacing_nodes <= 0) {
-      const size_t keep = std::min(partners.size(), static_cast<size_t>(rc.max_pairs_per_node));
-      std::partial_sort(partners.begin(), partners.begin() + static_cast<std::ptrdiff_t>(keep), partners.end());
-      partners.resize(keep);
-    } else {
-      // Nearest first, skipping a partner whose submap would nearly repeat a taken one's.
-      std::sort(partners.begin(), partners.end());
-      size_t kept = 0;
-      for (size_t q = 0; q < partners.size() && kept < static_cast<size_t>(rc.max_pairs_per_node); ++q) {
-        const Node& candidate = nodes_[static_cast<size_t>(partners[q].second)];
-        bool repeats = false;
-        for (size_t t = 0; t < kept && !repeats; ++t) {
-          const Node& taken = nodes_[static_cast<size_t>(partners[t].second)];
-          repeats = taken.robot == candidate.robot &&
-                    std::abs(position[static_cast<size_t>(partners[t].second)] -
-                             position[static_cast<size_t>(partners[q].second)]) < rc.partner_spacing_nodes;
-        }
-        if (!repeats) partners[kept++] = partners[q];
+    // Nearest first; with partner_spacing_nodes, skipping a partner whose submap would nearly
+    // repeat a taken one's.
+    std::sort(partners.begin(), partners.end());
+    size_t kept = 0;
+    for (size_t q = 0; q < partners.size() && kept < static_cast<size_t>(rc.max_pairs_per_node); ++q) {
+      const int j = partners[q].second;
+      bool repeats = false;
+      for (size_t t = 0; t < kept && !repeats && rc.partner_spacing_nodes > 0; ++t) {
+        const int o = partners[t].second;
+        repeats = nodes_[static_cast<size_t>(o)].robot == nodes_[static_cast<size_t>(j)].robot &&
+                  std::abs(position[static_cast<size_t>(o)] - position[static_cast<size_t>(j)]) < rc.partner_spacing_nodes;
       }
-      partners.resize(kept);
+      if (!repeats) partners[kept++] = partners[q];
     }
+    partners.resize(kept);
     for (const auto& partner : partners) {
       const int j = partner.second;
       const std::vector<int>& path = by_robot[static_cast<size_t>(nodes_[static_cast<size_t>(j)].robot)];
