@@ -228,6 +228,8 @@ loop_closure:
   lost_min_contradiction_ratio: 0.5
   # ... while ICP matched less than this fraction of the scan
   lost_max_inlier_ratio: 0.35
+  # a lost robot searches for loops from its scans that fail to register too (probe nodes, never in the map)
+  probe_when_lost: true
   # a window wider than this many coarse steps is first searched at steps of this fraction of it (0: one level)
   wide_steps: 12
   # a match is accepted with at least this fraction of the scan matched ...
@@ -260,14 +262,26 @@ loop_closure:
   loop_sigma_translation_m: 0.05
   # ... its heading
   loop_sigma_rotation_rad: 0.01
+  # wheel odometry edge between consecutive nodes: translation sigma per metre of the step (0: no such edges)
+  wheel_sigma_translation_per_m: 0.12
+  # wheel odometry edge: rotation sigma per metre of the step
+  wheel_sigma_rotation_per_m: 0.02
+  # wheel odometry edge: rotation sigma per radian turned
+  wheel_sigma_rotation_per_rad: 0.005
+  # wheel odometry edge: smallest translation sigma
+  wheel_min_sigma_translation_m: 0.01
+  # wheel odometry edge: smallest rotation sigma
+  wheel_min_sigma_rotation_rad: 0.005
   # a match whose weakest direction has less than this fraction of its strongest's point information keeps only that fraction of the loop edge's information along it (corridors; 0: off)
   weak_direction_ratio: 0.05
+  # the same for tracking's edges, from its registration (0: isotropic)
+  tracking_weak_direction_ratio: 1
   # Cauchy kernel scale of loop edges in sigmas (0: plain least squares)
   loop_robust_scale: 3
   # rebuild the map when a correction moved some pose more than this ...
-  rebuild_min_correction_m: 0.03
+  rebuild_min_correction_m: 0.08
   # ... or turned it more than this
-  rebuild_min_correction_rad: 0.008
+  rebuild_min_correction_rad: 0.02
   # ... counting only poses within this of a robot's current position (0: all)
   rebuild_radius_m: 12
   # a rebuild during the run integrates returns up to this range only (0: integration.max_range_m)
@@ -285,13 +299,13 @@ refinement:
   # a pose's partners lie within this of it ...
   radius_m: 3
   # ... at most this many, the nearest
-  max_pairs_per_node: 8
+  max_pairs_per_node: 16
   # ... skipping partners of one robot fewer than this many nodes from one taken (0: off)
   partner_spacing_nodes: 0
   # a partner's submap: its scan and this many of its robot's scans on each side
   submap_half_nodes: 2
   # scan points per match at most, evenly subsampled
-  max_points: 180
+  max_points: 90
   # a match is accepted with at least this fraction of the scan matched ...
   min_inlier_ratio: 0.5
   # ... and a point-to-line RMS of at most this

@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
   app.add_flag("--loop-closure", loop_closure, "close loops (the default; kept for older scripts)");
   app.add_flag("--no-loop-closure", no_loop_closure,
                "tracking alone: no pose graph, no matches against submaps of older nearby scans, no map "
-               "rebuilds, no refinement (about 2x faster; intel 0.056 m instead of 0.045 m, aces 1.2 m instead of 0.061 m)");
+               "rebuilds, no refinement (about 2x faster; intel 0.056 m instead of 0.036 m, aces 1.2 m instead of 0.045 m)");
   app.add_flag("--no-refine", no_refine,
                "skip the final refinement (each pose matched against the poses near it, then the graph "
                "optimized once more; needs loop closure)");
@@ -241,8 +241,8 @@ int main(int argc, char** argv) {
   const slam::SequentialSlamStats& stats = slam_system.stats();
   const auto& loops = slam_system.loopClosures();
   const long by_retry = std::count_if(loops.begin(), loops.end(), [](const auto& l) { return l.retry; });
-  std::printf("loop closure: %d nodes, %d attempts, %d loops closed, %d map rebuilds; %d moved nodes retried, %ld of them closed\n",
-              stats.nodes, stats.loop_attempts, stats.loops_closed, stats.map_rebuilds, stats.loop_retries, by_retry);
+  std::printf("loop closure: %d nodes (%d probes of lost robots), %d attempts, %d loops closed, %d map rebuilds; %d moved nodes retried, %ld of them closed\n",
+              stats.nodes, stats.probe_nodes, stats.loop_attempts, stats.loops_closed, stats.map_rebuilds, stats.loop_retries, by_retry);
   std::printf("time: localize %.2f s, integrate %.2f s, loop closure %.2f s, map rebuilds %.2f s, refinement %.2f s\n",
               stats.localize_s, stats.integrate_s, stats.loop_closure_s, stats.rebuild_s, refine_secs);
   std::printf("refinement: %d of %d matches accepted, %.2f s%s\n", refined.pairs_matched, refined.pairs_tried,

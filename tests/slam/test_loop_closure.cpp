@@ -228,6 +228,30 @@ TEST(LoopClosure, ACorridorMatchHoldsItsNodeOnlyAcrossTheCorridor) {
   EXPECT_GT(plain.x, 0.25);
   EXPECT_NEAR(weak.y, plain.y, 0.005);
   EXPECT_LT(weak.y, -0.04);
+
+  // Tracking's edges shaped the same (tracking_weak_direction_ratio) next to wheel odometry
+  // edges (sigma wheel_sigma_translation_per_m * step): scan-to-map matching down a corridor
+  // falls short, here each 0.5 m step measured 0.45 m, the wheels exact. Eleven nodes.
+  auto chain_end = [&](bool shaped) {
+    PoseGraph graph;
+    for (int k = 0; k <= 10; ++k) graph.addNode({1.0, 0.45 * k, M_PI / 2});
+    graph.addPrior(0, graph.pose(0), Info(1e-3, 1e-4));
+    const Eigen::Matrix3d tracking =
+        shaped ? WeakDirectionInformation(reg.T_map_sensor, reg.information, lc.odometry_sigma_translation_m,
+                                          lc.odometry_sigma_rotation_rad, lc.tracking_weak_direction_ratio)
+               : Info(lc.odometry_sigma_translation_m, lc.odometry_sigma_rotation_rad);
+    const double wheel_sigma_m = lc.wheel_sigma_translation_per_m * 0.5;
+    for (int k = 1; k <= 10; ++k) {
+      graph.addEdge({k - 1, k, {0.45, 0.0, 0.0}, tracking, 0.0});
+      graph.addEdge({k - 1, k, {0.5, 0.0, 0.0}, Info(wheel_sigma_m, lc.wheel_sigma_rotation_per_m * 0.5), 0.0});
+    }
+    graph.optimize({});
+    return graph.pose(10).y;  // 5 m down the corridor when the wheels decide
+  };
+  const double shaped_m = chain_end(true), isotropic_m = chain_end(false);
+  RecordProperty("corridor_chain_end_m", std::to_string(shaped_m) + " (isotropic " + std::to_string(isotropic_m) + ")");
+  EXPECT_NEAR(shaped_m, 5.0, 0.03);
+  EXPECT_LT(isotropic_m, 4.8);
 }
 
 // The loop closure's new settings are checked with the others.
@@ -258,6 +282,15 @@ TEST(LoopClosure, FreeSpaceCandidateAndRetrySettingsAreValidated) {
   config = LoopClosureConfig{};
   config.lost_max_inlier_ratio = std::nan("");
   EXPECT_NE(config.validate().find("lost_max_inlier_ratio"), std::string::npos);
+  config = LoopClosureConfig{};
+  config.tracking_weak_direction_ratio = -0.5;
+  EXPECT_NE(config.validate().find("tracking_weak_direction_ratio"), std::string::npos);
+  config = LoopClosureConfig{};
+  config.wheel_sigma_translation_per_m = std::nan("");
+  EXPECT_NE(config.validate().find("wheel odometry"), std::string::npos);
+  config = LoopClosureConfig{};
+  config.wheel_min_sigma_rotation_rad = 0.0;  // a turn on the spot would get infinite information
+  EXPECT_NE(config.validate().find("wheel odometry"), std::string::npos);
 }
 
 }  // namespace

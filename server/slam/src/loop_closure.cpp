@@ -38,6 +38,9 @@ std::string LoopClosureConfig::validate() const {
   else if (!(odometry_sigma_translation_m > 0.0 && odometry_sigma_rotation_rad > 0.0 && loop_sigma_translation_m > 0.0 &&
              loop_sigma_rotation_rad > 0.0 && loop_robust_scale >= 0.0))
     why << "edge sigmas must be positive and loop_robust_scale >= 0";
+  else if (!(wheel_sigma_translation_per_m >= 0.0 && wheel_sigma_rotation_per_m >= 0.0 && wheel_sigma_rotation_per_rad >= 0.0 &&
+             wheel_min_sigma_translation_m > 0.0 && wheel_min_sigma_rotation_rad > 0.0))
+    why << "wheel odometry sigma rates must be >= 0 and their minima positive";
   else if (!(rebuild_min_correction_m >= 0.0 && rebuild_min_correction_rad >= 0.0))
     why << "rebuild thresholds must be >= 0";
   else if (lost_min_failed_registrations < 1 || !(lost_max_window_translation_m >= 0.0))
@@ -51,15 +54,22 @@ std::string LoopClosureConfig::validate() const {
     why << "wide_candidates must be >= 1 and wide_candidate_spacing_m >= 0";
   else if (!(retry_min_correction_m >= 0.0 && retry_spacing_m > 0.0))
     why << "retry_min_correction_m must be >= 0 and retry_spacing_m positive";
-  else if (!(weak_direction_ratio >= 0.0 && weak_direction_ratio <= 1.0))
-    why << "weak_direction_ratio outside [0, 1]";
+  else if (!(weak_direction_ratio >= 0.0 && weak_direction_ratio <= 1.0 && tracking_weak_direction_ratio >= 0.0 &&
+             tracking_weak_direction_ratio <= 1.0))
+    why << "weak_direction_ratio or tracking_weak_direction_ratio outside [0, 1]";
   return why.str();
 }
 
 Eigen::Matrix3d LoopEdgeInformation(const Pose2& T_map_node, const Eigen::Matrix3d& match_information,
                                     const LoopClosureConfig& lc) {
-  Eigen::Matrix3d information = DiagonalInformation(lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad);
-  if (lc.weak_direction_ratio <= 0.0) return information;
+  return WeakDirectionInformation(T_map_node, match_information, lc.loop_sigma_translation_m, lc.loop_sigma_rotation_rad,
+                                  lc.weak_direction_ratio);
+}
+
+Eigen::Matrix3d WeakDirectionInformation(const Pose2& T_map_node, const Eigen::Matrix3d& match_information,
+                                         double sigma_translation_m, double sigma_rotation_rad, double weak_direction_ratio) {
+  Eigen::Matrix3d information = DiagonalInformation(sigma_translation_m, sigma_rotation_rad);
+  if (weak_direction_ratio <= 0.0) return information;
   // The edge's translation error lies in the node's frame, the match's information in the map's
   // axes (the eigenvalues are the same in both).
   const Eigen::Matrix2d R = T_map_node.rotation();
@@ -68,7 +78,7 @@ Eigen::Matrix3d LoopEdgeInformation(const Pose2& T_map_node, const Eigen::Matrix
   const double strongest = eigen.eigenvalues()(1);
   if (!(strongest > 0.0) || !H.allFinite()) return information;
   const double ratio = std::max(eigen.eigenvalues()(0), 0.0) / strongest;
-  if (!(ratio < lc.weak_direction_ratio)) return information;
+  if (!(ratio < weak_direction_ratio)) return information;
   const Eigen::Vector2d weak = eigen.eigenvectors().col(0);
   information.topLeftCorner<2, 2>() -= (1.0 - ratio) * information(0, 0) * weak * weak.transpose();
   return information;

@@ -114,7 +114,19 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     result.anchor_node = self.last_node;
     result.T_node_sensor = Between(self.T_grid_last_node, result.localize.T_map_sensor);
   }
-  if (!result.localize.integrate) return result;
+  if (!result.localize.integrate) {
+    if (loops && probeWanted(self, result.localize)) {
+      ScopedTimer integrate_timer(&stats_.integrate_s);
+      const IntegrationConfig& ci = config_.integration;
+      const int node = addNode(robot, scan, SmoothedScan(scan, ci.smoothing_half_window_beams, ci.smoothing_max_residual_m),
+                               nullptr, result.localize.T_map_sensor, nullptr, true);
+      integrate_timer.stop();
+      result.anchor_node = node;
+      result.T_node_sensor = Pose2::Identity();
+      result.loop_closed = attemptLoop(robot, node);
+    }
+    return result;
+  }
 
   std::vector<RobotFootprint> others;
   for (const Robot& other : robots_) {
@@ -139,14 +151,40 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
   Integrate(grid_, integrated, result.localize.T_map_sensor, unsmoothed_integration_, excluded);
   self.localizer.markIntegrated(result.localize.T_map_sensor);
   result.integrated = true;
+  const Registration& reg = result.localize.registration;
+  const int node = addNode(robot, scan, std::move(integrated), excluded, result.localize.T_map_sensor,
+                           reg.accepted && !result.localize.dead_reckoned ? &reg.information : nullptr, false);
+  integrate_timer.stop();
+  result.anchor_node = node;
+  result.T_node_sensor = Pose2::Identity();
+  result.loop_closed = attemptLoop(robot, node);
+  return result;
+}
 
-  // A new node, chained to the robot's last one by the motion tracking measured. Tracking runs
-  // in the grid's frame (localize's "map" is the grid), the graph in the map's.
-  const Pose2& T_grid_sensor = result.localize.T_map_sensor;
+bool SequentialSlam::probeWanted(const Robot& self, const LocalizeResult& localized) const {
+  const LoopClosureConfig& lc = config_.loop_closure;
+  if (!lc.probe_when_lost || self.last_node < 0 || localized.seeded || localized.guarded ||
+      self.failed_since_closure < lc.lost_min_failed_registrations)
+    return false;
+  // As far from the last node as integration would ask for, and due for a loop attempt.
+  const Pose2 step = Between(self.T_grid_last_node, localized.T_map_sensor);
+  const double step_m = std::hypot(step.x, step.y);
+  const LocalizerConfig& loc = config_.localizer;
+  if (step_m < loc.integrate_min_translation_m && std::abs(step.theta) < loc.integrate_min_rotation_rad) return false;
+  return self.travel_m + step_m - self.last_attempt_travel_m >= lc.attempt_every_m;
+}
+
+int SequentialSlam::addNode(int robot, const LaserScan& scan, LaserScan integrated, const std::vector<uint8_t>* excluded,
+                            const Pose2& T_grid_sensor, const Eigen::Matrix3d* tracking_information, bool probe) {
+  Robot& self = robots_[static_cast<size_t>(robot)];
+  const IntegrationConfig& ci = config_.integration;
+  // A new node, chained to the robot's last one by the motion tracking measured (a probe's:
+  // the prediction). Tracking runs in the grid's frame (localize's "map" is the grid), the
+  // graph in the map's.
   const Pose2 T_map_sensor = T_map_grid_ * T_grid_sensor;
   const int node = graph_.addNode(T_map_sensor);
   mapped_poses_.push_back(T_grid_sensor);
-  in_grid_.push_back(1);
+  in_grid_.push_back(probe ? 0 : 1);
   const LoopClosureConfig& lc = config_.loop_closure;
   links_.emplace_back();
   if (self.last_node >= 0) {
@@ -154,8 +192,24 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     self.travel_m += std::hypot(step.x, step.y);
     links_[static_cast<size_t>(self.last_node)].emplace_back(node, std::hypot(step.x, step.y));
     links_[static_cast<size_t>(node)].emplace_back(self.last_node, std::hypot(step.x, step.y));
+    // Along a direction the registration left weak, the wheel odometry's edge decides; without
+    // one, tracking's edge stays isotropic.
+    const bool with_wheel = lc.wheel_sigma_translation_per_m > 0.0 && self.T_odom_last_node && scan.T_odom_sensor &&
+                       config_.localizer.use_odometry;
     graph_.addEdge({self.last_node, node, step,
-                    DiagonalInformation(lc.odometry_sigma_translation_m, lc.odometry_sigma_rotation_rad), 0.0});
+                    tracking_information && with_wheel
+                        ? WeakDirectionInformation(T_grid_sensor, *tracking_information, lc.odometry_sigma_translation_m,
+                                                   lc.odometry_sigma_rotation_rad, lc.tracking_weak_direction_ratio)
+                        : DiagonalInformation(lc.odometry_sigma_translation_m, lc.odometry_sigma_rotation_rad),
+                    0.0});
+    if (with_wheel) {
+      const Pose2 wheel = Between(*self.T_odom_last_node, *scan.T_odom_sensor);
+      const double length_m = std::hypot(wheel.x, wheel.y);
+      const double sigma_m = std::max(lc.wheel_min_sigma_translation_m, lc.wheel_sigma_translation_per_m * length_m);
+      const double sigma_rad = std::max(lc.wheel_min_sigma_rotation_rad, lc.wheel_sigma_rotation_per_m * length_m +
+                                                                              lc.wheel_sigma_rotation_per_rad * std::abs(wheel.theta));
+      graph_.addEdge({self.last_node, node, wheel, DiagonalInformation(sigma_m, sigma_rad), 0.0});
+    }
   } else {
     graph_.addPrior(node, T_map_sensor, DiagonalInformation(1e-3, 1e-4));
   }
@@ -170,15 +224,21 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
     ScanCloud cloud = MakeScanCloud(smoothed, loc.match_max_range_m);
     std::vector<Eigen::Vector2d> points = MatchPoints(smoothed, loc);
     nodes_.push_back({robot, self.travel_m, std::move(integrated), excluded ? *excluded : std::vector<uint8_t>{},
-                      std::move(cloud), std::move(points)});
+                      std::move(cloud), std::move(points), probe});
   }
   self.last_node = node;
+  self.T_odom_last_node = scan.T_odom_sensor;
   self.T_grid_last_node = T_grid_sensor;
-  result.anchor_node = node;
-  result.T_node_sensor = Pose2::Identity();
-  ++stats_.nodes;
-  integrate_timer.stop();
 
+  ++stats_.nodes;
+  if (probe) ++stats_.probe_nodes;
+  return node;
+}
+
+bool SequentialSlam::attemptLoop(int robot, int node) {
+  const LoopClosureConfig& lc = config_.loop_closure;
+  Robot& self = robots_[static_cast<size_t>(robot)];
+  bool closed = false;
   if (self.travel_m - self.last_attempt_travel_m >= lc.attempt_every_m) {
     self.last_attempt_travel_m = self.travel_m;
     ScopedTimer timer(&stats_.loop_closure_s);
@@ -191,7 +251,7 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
       for (int k = 0; k < graph_.nodeCount(); ++k) before.push_back(graph_.pose(k));
     }
     if (tryCloseLoop(robot, node)) {
-      result.loop_closed = true;
+      closed = true;
       self.last_closure_travel_m = self.travel_m;
       self.failed_since_closure = 0;
       if (retry) {
@@ -204,7 +264,7 @@ ProcessResult SequentialSlam::process(int robot, const LaserScan& scan) {
       applyCorrections();
     }
   }
-  return result;
+  return closed;
 }
 
 bool SequentialSlam::sameStretch(const Node& a, const Node& b) const {
@@ -259,7 +319,7 @@ bool SequentialSlam::tryCloseLoop(int robot, int node, bool retry) {
   const int end = retry ? graph_.nodeCount() : node;
   for (int k = 0; k < end; ++k) {
     const Node& other = nodes_[static_cast<size_t>(k)];
-    if (k == node || sameStretch(other, me)) continue;
+    if (k == node || other.probe || sameStretch(other, me)) continue;
     const double d = (graph_.pose(k).translation() - T_map_guess.translation()).norm();
     if (d < lc.search_radius_m + window_to(k).translation_m) eligible.emplace_back(d, k);
   }
@@ -336,13 +396,13 @@ std::optional<SequentialSlam::LoopMatch> SequentialSlam::matchSubmap(int node, i
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
     if (k == node || cand.travel_m - n.travel_m > lc.submap_half_travel_m || sameStretch(n, me)) break;
-    take(k);
+    if (!n.probe) take(k);
   }
   for (int k = candidate + 1; k < graph_.nodeCount() && static_cast<int>(clouds.size()) < lc.submap_max_nodes; ++k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
     if (k == node || n.travel_m - cand.travel_m > lc.submap_half_travel_m || sameStretch(n, me)) break;
-    take(k);
+    if (!n.probe) take(k);
   }
 
   // Wide search, then ICP with a loose prior.
@@ -456,8 +516,8 @@ void SequentialSlam::rebuildMap(bool full) {
   std::fill(in_grid_.begin(), in_grid_.end(), 0);
   for (int k = 0; k < graph_.nodeCount(); ++k) {
     const Pose2 T_map_node = graph_.pose(k);
-    if (!full && !nearRobot(T_map_node, lc.rebuild_local_m)) continue;
     const Node& n = nodes_[static_cast<size_t>(k)];
+    if (n.probe || (!full && !nearRobot(T_map_node, lc.rebuild_local_m))) continue;
     Integrate(grid_, n.scan, T_map_node, integration, n.excluded.empty() ? nullptr : &n.excluded);
     mapped_poses_[static_cast<size_t>(k)] = T_map_node;
     in_grid_[static_cast<size_t>(k)] = 1;
@@ -494,6 +554,7 @@ RefinementResult SequentialSlam::refine() {
     for (size_t q = 0; q < used; ++q) points.push_back(me.points[q * count / used]);
     partners.clear();
     for (int j = 0; j < k; ++j) {
+      if (nodes_[static_cast<size_t>(j)].probe) continue;
       const double d = (graph_.pose(j).translation() - T_map_node.translation()).norm();
       if (d <= rc.radius_m) partners.emplace_back(d, j);
     }
@@ -520,7 +581,7 @@ RefinementResult SequentialSlam::refine() {
       for (int q = std::max(0, at - rc.submap_half_nodes);
            q <= std::min(static_cast<int>(path.size()) - 1, at + rc.submap_half_nodes); ++q) {
         const int node = path[static_cast<size_t>(q)];
-        if (node != k) clouds.emplace_back(&nodes_[static_cast<size_t>(node)].cloud, graph_.pose(node));
+        if (node != k && !nodes_[static_cast<size_t>(node)].probe) clouds.emplace_back(&nodes_[static_cast<size_t>(node)].cloud, graph_.pose(node));
       }
       ++result.pairs_tried;
       const VirtualScan model = RenderClouds(clouds, T_map_node, kSubmapRays, config_.localizer.raycast.max_range_m);
@@ -539,6 +600,7 @@ RefinementResult SequentialSlam::refine() {
 void SequentialSlam::finish() {
   if (!config_.loop_closure.enabled || graph_.nodeCount() == 0) return;
   for (int k = 0; k < graph_.nodeCount(); ++k) {
+    if (nodes_[static_cast<size_t>(k)].probe) continue;
     const Pose2 d = Between(mapped_poses_[static_cast<size_t>(k)], graph_.pose(k));
     if (std::hypot(d.x, d.y) > 1e-6 || std::abs(d.theta) > 1e-7) {
       rebuildMap(true);

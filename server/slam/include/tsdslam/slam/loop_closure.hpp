@@ -22,8 +22,8 @@
 // each return): tracking needs a consistent map around the robot; the whole map is rebuilt at
 // the end when a map is wanted (finish()). After the last scan, RefinementConfig adds dense
 // short matches between all nearby poses and optimizes once more.
-// Measured here (README has the commands): intel 0.0447 m / 0.57 deg (0.0563 m without loop
-// closure), 286 closures; aces 0.0607 m / 0.60 deg (1.19 m without: its 150 m first loop
+// Measured here (README has the commands): intel 0.0364 m / 0.49 deg (0.0563 m without loop
+// closure), 282 closures; aces 0.0453 m / 0.44 deg (1.19 m without: its 150 m first loop
 // returns metres off, hence the wide two-level search); csail-raw about 60 % as fast as without
 // loop closure, the difference mostly in rebuilds and the refinement (the "time:" line of
 // tsdslam-offline).
@@ -81,6 +81,15 @@ struct LoopClosureConfig {
   /// whose windows never reach it are unchanged (intel, aces and csail-raw byte for byte).
   double lost_min_contradiction_ratio = 0.5;
   double lost_max_inlier_ratio = 0.35;
+  /// A lost robot (as above) searches for loops from its scans that fail to register too: each
+  /// becomes a probe node at the prediction, chained to the last node by the motion, matched
+  /// against the submaps around older nodes but never integrated nor part of a submap, so that a
+  /// closure can bring the robot back before tracking recovers by itself. On aces (unmoved
+  /// frame, with the other settings as now) 14 scans in a row, 792 - 845 s, back at the start
+  /// failed to register and lay 0.14 - 0.17 m off the scans there; the first closure came at
+  /// 845 s. Over 12 moved frames the largest error 0.0588 -> 0.0530 m (mean 0.0501 -> 0.0503 m),
+  /// before tracking_weak_direction_ratio.
+  bool probe_when_lost = true;
   /// A window wider than this many coarse steps of the correlative search is searched first at
   /// steps of this fraction of it, then at the usual steps around the best pose (0: one level).
   int wide_steps = 12;
@@ -117,6 +126,22 @@ struct LoopClosureConfig {
   double odometry_sigma_rotation_rad = 0.01;
   double loop_sigma_translation_m = 0.05;
   double loop_sigma_rotation_rad = 0.01;
+  /// Wheel odometry as a second edge between consecutive nodes, when the scans carry it (ICP's
+  /// prior towards the prediction barely counts against hundreds of matched points). Its sigma
+  /// grows with the step: translation wheel_sigma_translation_per_m * step length (at least
+  /// wheel_min_sigma_translation_m), rotation wheel_sigma_rotation_per_m * step length +
+  /// wheel_sigma_rotation_per_rad * |turn| (at least wheel_min_sigma_rotation_rad). 0 per metre
+  /// turns the edges off. Tracking's own motion between scans is no better than the odometry
+  /// by much: on aces, consecutive scans' relations score 0.039 m from tracking, 0.046 m from
+  /// the odometry alone. Means over 12 moved frames (`deploy/shifted-frames.sh NAME --frames
+  /// 12`), with none of the settings of this change: intel 0.0470 -> 0.0391 m, aces 0.0618 ->
+  /// 0.0524 m with the edges at 0.12 per metre (0.08: 0.0387 / 0.0526 m; 0.18: 0.0404 /
+  /// 0.0549 m); 0.01 rad per metre instead of 0.02: aces 0.0542 m.
+  double wheel_sigma_translation_per_m = 0.12;
+  double wheel_sigma_rotation_per_m = 0.02;
+  double wheel_sigma_rotation_per_rad = 0.005;
+  double wheel_min_sigma_translation_m = 0.01;
+  double wheel_min_sigma_rotation_rad = 0.005;
   /// A match in a corridor fixes the pose across it, barely along it: when the point information
   /// of its weakest translation direction is below this fraction of its strongest direction's,
   /// the loop edge keeps only that fraction of loop_sigma_translation_m's information along the
@@ -124,11 +149,22 @@ struct LoopClosureConfig {
   /// the corridor instead of each match pulling its node by its own guess (csail-raw over 12
   /// moved frames: the spread of the poses ten scans apart 0.030 -> 0.014 m).
   double weak_direction_ratio = 0.05;
+  /// The same for tracking's edges, from its registration's information (0: isotropic), when
+  /// the wheel odometry's edge is there to decide the motion along a corridor (without one the
+  /// edge stays isotropic). Scan-to-map matching along a corridor falls short: aces' relations
+  /// ten scans apart at 1065 - 1075 s were 0.27 - 0.42 m short of the reference's. At 1 every
+  /// tracking edge is shaped by its registration. Over 12 moved frames: aces 0.0503 -> 0.0451 m
+  /// (largest 0.0530 -> 0.0474 m), intel 0.0383 -> 0.0385 m; at 0.05 aces 0.0495 m, at 0.2
+  /// 0.0465 m, at 0.4 0.0459 m.
+  double tracking_weak_direction_ratio = 1.0;
   /// Cauchy kernel scale of loop edges, in sigmas.
   double loop_robust_scale = 3.0;
-  /// Rebuild the map when the optimization moved some node more than this.
-  double rebuild_min_correction_m = 0.03;
-  double rebuild_min_correction_rad = 0.008;
+  /// Rebuild the map when the optimization moved some node more than this. With the wheel
+  /// odometry's edges closures move more nodes a little: at 0.03 m / 0.008 rad csail-raw
+  /// rebuilt 47 times instead of 33 (27.78 G instructions); at these, 33 (26.14 G), and aces
+  /// over 12 moved frames 0.0451 -> 0.0456 m, intel 0.0385 -> 0.0383 m.
+  double rebuild_min_correction_m = 0.08;
+  double rebuild_min_correction_rad = 0.02;
   /// ... counting only nodes within this of a robot's current position (0: every node).
   double rebuild_radius_m = 12.0;
   /// A rebuild during the run integrates returns up to this range only (0: the integration's
@@ -150,11 +186,10 @@ struct LoopClosureConfig {
 /// heading), and every accepted match becomes a robust edge of the pose graph, which is then
 /// optimized once more. Loop closure during the run keeps tracking on a consistent map with a
 /// few wide searches; this adds the dense web of short, well-overlapping matches that a
-/// revisit offers (intel 4,881 of them, aces 1,385), which the online closures leave out. On
-/// aces its revisit relations fall from 0.069 m to 0.056 m, relations between scans ten apart
-/// from 0.113 m to 0.097 m (tsdslam-eval --by-kind), all 0.0722 -> 0.0607 m; intel 0.0455 ->
-/// 0.0447 m. Needs
-/// loop_closure.enabled (the graph). With every partner instead of the nearest 8 (`--config`
+/// revisit offers (intel 7,272 of them, aces 1,798), which the online closures leave out: aces
+/// 0.0588 -> 0.0453 m, intel 0.0397 -> 0.0364 m (`--no-refine` and not; before the wheel
+/// odometry edges aces 0.0722 -> 0.0607 m, intel 0.0455 -> 0.0447 m). Needs
+/// loop_closure.enabled (the graph). With every partner instead of the nearest 8, then the default (`--config`
 /// with `refinement: {max_pairs_per_node: 1000}`, 2.2x the matches): aces 0.0591 m, intel
 /// 0.0443 m, for 0.8 s and 4.6 s (measured before the search windows were sized through the
 /// graph).
@@ -162,8 +197,10 @@ struct RefinementConfig {
   bool enabled = true;
   /// A node's partners: the nodes whose pose lies within this of its own ...
   double radius_m = 3.0;
-  /// ... at most this many of them, the nearest.
-  int max_pairs_per_node = 8;
+  /// ... at most this many of them, the nearest: 8 instead of 16 (with max_points 180 instead of
+  /// 90, the same time) gives aces over 12 moved frames 0.0501 -> 0.0524 m (with the wheel
+  /// odometry's edges, before the other settings of that change).
+  int max_pairs_per_node = 16;
   /// ... taken nearest first, skipping a partner of the same robot fewer than this many nodes
   /// from one already taken, whose submap would nearly repeat that one's (0: the nearest,
   /// whatever their overlap). At 3, csail-raw's refinement tries 2,635 pairs instead of 4,478
@@ -172,10 +209,9 @@ struct RefinementConfig {
   int partner_spacing_nodes = 0;
   /// A partner's submap: its scan and this many of its robot's nodes on each side.
   int submap_half_nodes = 2;
-  /// Scan points per match at most, evenly subsampled: csail-raw's 361 beams take 0.8 - 0.9 s
-  /// instead of 1.3 - 1.6 s with `refinement: {max_points: 400}` (every point); intel and aces,
-  /// whose 180 are all used, are unaffected.
-  int max_points = 180;
+  /// Scan points per match at most, evenly subsampled: 90 of intel's and aces' 180, half the
+  /// work per match (with 16 pairs, aces over 12 moved frames 0.0501 m at 90 and at 180).
+  int max_points = 90;
   /// Acceptance of a match.
   double min_inlier_ratio = 0.5;
   double max_rms_m = 0.03;
@@ -203,6 +239,10 @@ ScanCloud MakeScanCloud(const LaserScan& scan, double max_range_m);
 /// fraction weak_direction_ratio says when the match is that lopsided (a corridor).
 Eigen::Matrix3d LoopEdgeInformation(const Pose2& T_map_node, const Eigen::Matrix3d& match_information,
                                     const LoopClosureConfig& lc);
+/// The same for any edge: sigma_* isotropic, the weak direction kept at its fraction of the
+/// information when below weak_direction_ratio (0: always isotropic).
+Eigen::Matrix3d WeakDirectionInformation(const Pose2& T_map_node, const Eigen::Matrix3d& match_information,
+                                         double sigma_translation_m, double sigma_rotation_rad, double weak_direction_ratio);
 
 /// How far two scans see through each other: of the points of a (its MatchPoints, placed at
 /// T_map_a), those b can judge are `informed`: on a bearing where b has a return (the beam and

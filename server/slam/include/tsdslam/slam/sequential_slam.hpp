@@ -37,6 +37,7 @@ struct RefinementResult {
 
 struct SequentialSlamStats {
   int nodes = 0;
+  int probe_nodes = 0;  // of them: failed scans of lost robots (LoopClosureConfig::probe_when_lost)
   int loop_attempts = 0;
   int loops_closed = 0;
   int loop_retries = 0;  // nodes that searched again after a closure moved them far
@@ -92,6 +93,7 @@ class SequentialSlam {
     bool started = false;
     int last_node = -1;
     Pose2 T_grid_last_node;         // the last node's pose in the grid's frame (tracking's)
+    std::optional<Pose2> T_odom_last_node;  // its scan's odometry, when it had some
     double travel_m = 0.0;          // driven so far (over nodes)
     double last_attempt_travel_m = -1e9;
     double last_closure_travel_m = 0.0;
@@ -105,6 +107,9 @@ class SequentialSlam {
     std::vector<uint8_t> excluded;  // footprint filter's beams (empty: none)
     ScanCloud cloud;                // for submaps (loop closure)
     std::vector<Eigen::Vector2d> points;  // MatchPoints of the scan, for closing loops
+    /// A lost robot's scan that failed to register, kept only to search for loops from and
+    /// for the graph (LoopClosureConfig::probe_when_lost): never in the map or a submap.
+    bool probe = false;
   };
 
   // An accepted match of a node against the submap around an older one.
@@ -114,6 +119,16 @@ class SequentialSlam {
     double score;        // correlative score, 0..1
     Eigen::Matrix3d information;  // the match's own (ICP), about the sensor in map axes
   };
+  // A lost robot's failed scan becomes a probe node (LoopClosureConfig::probe_when_lost).
+  bool probeWanted(const Robot& self, const LocalizeResult& localized) const;
+  // The robot's next graph node at T_grid_sensor (tracking's frame), chained to its last one;
+  // returns its index.
+  // tracking_information: its registration's (null: none, the edge isotropic).
+  int addNode(int robot, const LaserScan& scan, LaserScan integrated, const std::vector<uint8_t>* excluded,
+              const Pose2& T_grid_sensor, const Eigen::Matrix3d* tracking_information, bool probe);
+  // A loop search from the robot's new node when one is due, then the corrections; true when
+  // a loop closed.
+  bool attemptLoop(int robot, int node);
   // Nodes a and b lie on one robot's path less than min_travel_m apart (no loop between them).
   bool sameStretch(const Node& a, const Node& b) const;
   // retry: an older node searching again after a correction moved it (never "lost").
