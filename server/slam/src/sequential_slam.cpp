@@ -195,7 +195,7 @@ int SequentialSlam::addNode(int robot, const LaserScan& scan, LaserScan integrat
     // Along a direction the registration left weak, the wheel odometry's edge decides; without
     // one, tracking's edge stays isotropic.
     const bool with_wheel = lc.wheel_sigma_translation_per_m > 0.0 && self.T_odom_last_node && scan.T_odom_sensor &&
-                       config_.localizer.use_odometry;
+                            config_.localizer.use_odometry;
     graph_.addEdge({self.last_node, node, step,
                     tracking_information && with_wheel
                         ? WeakDirectionInformation(T_grid_sensor, *tracking_information, lc.odometry_sigma_translation_m,
