@@ -255,7 +255,7 @@ TEST(Accuracy, AcesShiftedFrameScoresTheSame) {
 // (98 nodes retried, none closing a loop), and no frame of deploy/shifted-frames.sh's twelve
 // changes with `loop_closure: {retry_min_correction_m: 0}`. The retry stays for drift beyond
 // what those absorb; the test holds that it still runs and does no harm here.
-TEST(Accuracy, AcesFrameThatNeedsTheRetry) {
+TEST(Accuracy, AcesFrameThatNeededTheRetry) {
   const slam::Pose2 frame{0.005, 0.0, -0.002};
   const LogRun run = RunLog("aces", frame);
   slam::LoopClosureConfig no_retry;

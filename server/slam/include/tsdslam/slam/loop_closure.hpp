@@ -2,7 +2,8 @@
 // Loop closure over the one shared TSD map (beyond the paper, whose single map only ever grows
 // from the poses tracking gave it, so drift around a loop leaves doubled walls). Every
 // integrated scan becomes a node of a pose graph, chained by the relative motion tracking
-// measured; a new node is matched against a small TSD submap built from the scans around an
+// measured and, when the scans carry it, by the wheel odometry's (a lost robot's failed scans
+// become probe nodes too, see probe_when_lost); a new node is matched against a small TSD submap built from the scans around an
 // older node that lies near it (same robot after a long drive, or another robot), with a wide
 // correlative search and ICP, and an accepted match becomes a robust loop edge. The submap is
 // the neighbours' scan points with normals, rendered as a virtual scan from the guess (a
@@ -16,7 +17,7 @@
 // it yet. A correction that moves the map around the robots rigidly (the best 2D rigid fit of
 // the nearby nodes, from where they were integrated to where the graph now puts them, leaves
 // them within rebuild_min_correction_*) moves the grid's frame instead: tracking goes on in the
-// grid, the graph's poses are the grid's carried by that transform (intel: 14 rebuilds, the
+// grid, the graph's poses are the grid's carried by that transform (intel: 32 rebuilds, the
 // "loop closure:" line of tsdslam-offline). Otherwise the map is rebuilt, locally during the run (the scans taken
 // within rebuild_local_m of a robot, returns up to rebuild_max_range_m, only a band in front of
 // each return): tracking needs a consistent map around the robot; the whole map is rebuilt at
@@ -130,8 +131,8 @@ struct LoopClosureConfig {
   /// prior towards the prediction barely counts against hundreds of matched points). Its sigma
   /// grows with the step: translation wheel_sigma_translation_per_m * step length (at least
   /// wheel_min_sigma_translation_m), rotation wheel_sigma_rotation_per_m * step length +
-  /// wheel_sigma_rotation_per_rad * |turn| (at least wheel_min_sigma_rotation_rad). 0 per metre
-  /// turns the edges off. Tracking's own motion between scans is no better than the odometry
+  /// wheel_sigma_rotation_per_rad * |turn| (at least wheel_min_sigma_rotation_rad).
+  /// wheel_sigma_translation_per_m 0 turns the edges off. Tracking's own motion between scans is no better than the odometry
   /// by much: on aces, consecutive scans' relations score 0.039 m from tracking, 0.046 m from
   /// the odometry alone. Means over 12 moved frames (`deploy/shifted-frames.sh NAME --frames
   /// 12`), with none of the settings of this change: intel 0.0470 -> 0.0391 m, aces 0.0618 ->
@@ -189,7 +190,7 @@ struct LoopClosureConfig {
 /// revisit offers (intel 7,272 of them, aces 1,798), which the online closures leave out: aces
 /// 0.0588 -> 0.0453 m, intel 0.0397 -> 0.0364 m (`--no-refine` and not; before the wheel
 /// odometry edges aces 0.0722 -> 0.0607 m, intel 0.0455 -> 0.0447 m). Needs
-/// loop_closure.enabled (the graph). With every partner instead of the nearest 8, then the default (`--config`
+/// loop_closure.enabled (the graph). Before the wheel odometry's edges, with every partner instead of the nearest 8, then the default (`--config`
 /// with `refinement: {max_pairs_per_node: 1000}`, 2.2x the matches): aces 0.0591 m, intel
 /// 0.0443 m, for 0.8 s and 4.6 s (measured before the search windows were sized through the
 /// graph).
@@ -197,9 +198,9 @@ struct RefinementConfig {
   bool enabled = true;
   /// A node's partners: the nodes whose pose lies within this of its own ...
   double radius_m = 3.0;
-  /// ... at most this many of them, the nearest: 8 instead of 16 (with max_points 180 instead of
-  /// 90, the same time) gives aces over 12 moved frames 0.0501 -> 0.0524 m (with the wheel
-  /// odometry's edges, before the other settings of that change).
+  /// ... at most this many of them, the nearest. Over aces' 12 moved frames, with the wheel
+  /// odometry's edges but before the other settings of that change: 16 partners at 90 points
+  /// 0.0501 m, 8 at 180 (the same time) 0.0524 m.
   int max_pairs_per_node = 16;
   /// ... taken nearest first, skipping a partner of the same robot fewer than this many nodes
   /// from one already taken, whose submap would nearly repeat that one's (0: the nearest,

@@ -123,7 +123,8 @@ class SequentialSlam {
   bool probeWanted(const Robot& self, const LocalizeResult& localized) const;
   // The robot's next graph node at T_grid_sensor (tracking's frame), chained to its last one;
   // returns its index.
-  // tracking_information: its registration's (null: none, the edge isotropic).
+  // tracking_information: its registration's (null: none); the edge is isotropic without it or
+  // without a wheel odometry edge.
   int addNode(int robot, const LaserScan& scan, LaserScan integrated, const std::vector<uint8_t>* excluded,
               const Pose2& T_grid_sensor, const Eigen::Matrix3d* tracking_information, bool probe);
   // A loop search from the robot's new node when one is due, then the corrections; true when
@@ -154,7 +155,7 @@ class SequentialSlam {
   // Per node: its neighbours in the graph with the driving between them (0 for a closed loop).
   std::vector<std::vector<std::pair<int, double>>> links_;
   PoseGraph graph_;
-  std::vector<Pose2> mapped_poses_;  // node poses in the grid's frame, where they were integrated
+  std::vector<Pose2> mapped_poses_;  // node poses in the grid's frame, where they were integrated (a probe: where it was made)
   std::vector<uint8_t> in_grid_;     // the node is in the grid (a local rebuild leaves some out)
   // The grid's frame in the graph's: a correction that moves the map around the robots rigidly
   // moves this instead of rebuilding the map.
