@@ -194,7 +194,8 @@ int SequentialSlam::addNode(int robot, const LaserScan& scan, LaserScan integrat
     links_[static_cast<size_t>(node)].emplace_back(self.last_node, std::hypot(step.x, step.y));
     // Along a direction the registration left weak, the wheel odometry's edge decides; without
     // one, tracking's edge stays isotropic.
-    const bool with_wheel = lc.wheel_sigma_translation_per_m > 0.0 && self.T_odom_last_node && scan.T_odom_sensor &&
+    const std::optional<Pose2>& T_odom_last_node = nodes_[static_cast<size_t>(self.last_node)].scan.T_odom_sensor;
+    const bool with_wheel = lc.wheel_sigma_translation_per_m > 0.0 && T_odom_last_node && scan.T_odom_sensor &&
                             config_.localizer.use_odometry;
     graph_.addEdge({self.last_node, node, step,
                     tracking_information && with_wheel
@@ -203,7 +204,7 @@ int SequentialSlam::addNode(int robot, const LaserScan& scan, LaserScan integrat
                         : DiagonalInformation(lc.odometry_sigma_translation_m, lc.odometry_sigma_rotation_rad),
                     0.0});
     if (with_wheel) {
-      const Pose2 wheel = Between(*self.T_odom_last_node, *scan.T_odom_sensor);
+      const Pose2 wheel = Between(*T_odom_last_node, *scan.T_odom_sensor);
       const double length_m = std::hypot(wheel.x, wheel.y);
       const double sigma_m = std::max(lc.wheel_min_sigma_translation_m, lc.wheel_sigma_translation_per_m * length_m);
       const double sigma_rad = std::max(lc.wheel_min_sigma_rotation_rad, lc.wheel_sigma_rotation_per_m * length_m +
@@ -227,7 +228,6 @@ int SequentialSlam::addNode(int robot, const LaserScan& scan, LaserScan integrat
                       std::move(cloud), std::move(points), probe});
   }
   self.last_node = node;
-  self.T_odom_last_node = scan.T_odom_sensor;
   self.T_grid_last_node = T_grid_sensor;
 
   ++stats_.nodes;

@@ -154,16 +154,17 @@ struct LoopClosureConfig {
   /// the wheel odometry's edge is there to decide the motion along a corridor (without one the
   /// edge stays isotropic). Scan-to-map matching along a corridor falls short: aces' relations
   /// ten scans apart at 1065 - 1075 s were 0.27 - 0.42 m short of the reference's. At 1 every
-  /// tracking edge is shaped by its registration. Over 12 moved frames: aces 0.0503 -> 0.0451 m
-  /// (largest 0.0530 -> 0.0474 m), intel 0.0383 -> 0.0385 m; at 0.05 aces 0.0495 m, at 0.2
-  /// 0.0465 m, at 0.4 0.0459 m.
+  /// tracking edge is shaped by its registration. Over 12 moved frames, with the rebuild
+  /// thresholds then at 0.03 m / 0.008 rad: aces 0.0503 -> 0.0451 m (largest 0.0530 -> 0.0474
+  /// m), intel 0.0383 -> 0.0385 m; at 0.05 aces 0.0495 m, at 0.2 0.0465 m, at 0.4 0.0459 m.
   double tracking_weak_direction_ratio = 1.0;
   /// Cauchy kernel scale of loop edges, in sigmas.
   double loop_robust_scale = 3.0;
   /// Rebuild the map when the optimization moved some node more than this. With the wheel
   /// odometry's edges closures move more nodes a little: at 0.03 m / 0.008 rad csail-raw
-  /// rebuilt 47 times instead of 33 (27.78 G instructions); at these, 33 (26.14 G), and aces
-  /// over 12 moved frames 0.0451 -> 0.0456 m, intel 0.0385 -> 0.0383 m.
+  /// rebuilds 47 times (27.78 G instructions, the cachegrind command of the README's replay
+  /// row) and intel 69 times; at these, 14 (24.86 G) and 32, and over 12 moved frames aces
+  /// 0.0451 -> 0.0447 m, intel 0.0385 -> 0.0381 m.
   double rebuild_min_correction_m = 0.08;
   double rebuild_min_correction_rad = 0.02;
   /// ... counting only nodes within this of a robot's current position (0: every node).

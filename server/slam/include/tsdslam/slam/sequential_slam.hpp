@@ -93,7 +93,6 @@ class SequentialSlam {
     bool started = false;
     int last_node = -1;
     Pose2 T_grid_last_node;         // the last node's pose in the grid's frame (tracking's)
-    std::optional<Pose2> T_odom_last_node;  // its scan's odometry, when it had some
     double travel_m = 0.0;          // driven so far (over nodes)
     double last_attempt_travel_m = -1e9;
     double last_closure_travel_m = 0.0;
