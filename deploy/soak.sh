@@ -2,7 +2,9 @@
 # Soak: tsdslam-server with 4 simulated robots (deploy/worlds/soak-office.yaml) for N minutes on
 # loopback. Samples the server's resident memory every 10 s and reports it over time, its slope
 # after the first fifth (warm-up), the mapping queue's maximum depth, and the count of error and
-# warning lines in the server log. Writes DIR/memory.csv, DIR/soak.md and the run's outputs.
+# warning lines in the server log, each robot's ATE, and the share of the walls seen from the
+# robots' true paths that the final map holds (tsdslam-eval --walls-of). Writes DIR/memory.csv,
+# DIR/soak.md and the run's outputs.
 # Usage: deploy/soak.sh [--minutes N] [--out DIR]   (default 10 minutes, soak-out/)
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -12,7 +14,7 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --minutes) minutes="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
-    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
     *) echo "soak.sh: unknown argument: $1" >&2; exit 2 ;;
   esac
 done
@@ -60,6 +62,12 @@ warnings=$(grep -c "\[warning\]" "$out/server.log" || true)
   echo "| RSS slope after warm-up | $slope MiB/min |"
   echo "| mapping queue max depth | $queue |"
   echo "| error / warning log lines | $errors / $warnings |"
+  cat "$out"/r[1-4].gt.tum > "$out/all.gt.tum"
+  walls=$("$bin/tsdslam-eval" "$out/all.gt.tum" --walls-of "$repo/deploy/worlds/office.yaml" --map "$out/map.yaml" 2>&1 |
+          sed -n 's/^walls seen: //p')
+  echo "| walls seen from the true paths, in the final map (within 0.1 m) | ${walls:-n/a} |"
+  nodes=$(sed -n 's/^global SLAM: \([0-9]*\) nodes (\([0-9]*\) covered.*/\1 nodes, \2 of them covered (scans let go)/p' "$out/server.log")
+  echo "| pose graph | ${nodes:-n/a} |"
   for r in r1 r2 r3 r4; do
     ate=$("$bin/tsdslam-eval" "$out/$r.tum" --reference "$out/$r.gt.tum" 2>/dev/null | sed -n 's/.*rmse \([0-9.]*\) m.*/\1/p')
     echo "| $r ATE RMSE | ${ate:-n/a} m |"

@@ -9,6 +9,7 @@ add_library(tsdslam_sim
   src/odometry.cpp
   src/scenario.cpp
   src/robot_simulator.cpp
+  src/wall_coverage.cpp
 )
 add_library(tsdslam::sim ALIAS tsdslam_sim)
 target_include_directories(tsdslam_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -205,8 +205,9 @@ int main(int argc, char** argv) {
     }
     std::printf("mapping queue: max depth %zu, overflows %zu; map tiles published %u\n",
                 stats.queue_max_depth, stats.queue_overflows, stats.map_tiles_published);
-    std::printf("global SLAM: %u nodes, %u loops closed (%u between robots), %u map corrections, %u rebuilds\n",
-                stats.nodes, stats.loops_closed, stats.loops_between_robots, stats.corrections, stats.map_rebuilds);
+    std::printf("global SLAM: %u nodes (%u covered ones let their scans go), %u loops closed (%u between robots), "
+                "%u map corrections, %u rebuilds\n",
+                stats.nodes, stats.nodes_released, stats.loops_closed, stats.loops_between_robots, stats.corrections, stats.map_rebuilds);
     const server::SecurityCounters security = server::ReadSecurityCounters();
     std::printf("security: %u unauthenticated participants refused, %u authentication handshakes refused, %u commands refused\n",
                 security.unauthenticated_participants_refused, security.auth_handshakes_refused,

@@ -5,4 +5,5 @@ tsdslam_add_test(test_sim
     test_scenario.cpp
     test_robot_simulator.cpp
     test_trackability.cpp
+    test_wall_coverage.cpp
   LIBS tsdslam::sim tsdslam::io tsdslam::slam)

@@ -14,7 +14,10 @@
 #include "tsdslam/io/atomic_file.hpp"
 #include "tsdslam/io/carmen_log.hpp"
 #include "tsdslam/io/evaluation.hpp"
+#include "tsdslam/io/map_io.hpp"
 #include "tsdslam/io/trajectory_io.hpp"
+#include "tsdslam/sim/wall_coverage.hpp"
+#include "tsdslam/sim/world_io.hpp"
 
 namespace {
 
@@ -28,6 +31,8 @@ struct EvalConfig {
   std::string reference_path;  // empty: no ATE
   std::string json_path;       // empty: no JSON
   std::string scans_path;      // empty: no scan consistency
+  std::string walls_world_path;  // with map_path: the walls seen from the trajectory, found in the map
+  std::string map_path;
   bool align_se2 = false;
   bool by_kind = false;
   double max_stamp_gap_s = 0.05;
@@ -189,11 +194,32 @@ int main(int argc, char** argv) {
                  "Largest stamp difference (s) at which poses are matched")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  CLI::Option* walls = app.add_option("--walls-of", config.walls_world_path,
+                 "A simulator world (YAML, deploy/worlds/): instead of scoring, count the wall points rays from "
+                 "the trajectory's poses (the true path, every 0.5 m) reach within 10 m, and how many of them "
+                 "have an occupied cell of --map within 0.1 m: the walls the map lost")
+      ->check(CLI::ExistingFile);
+  app.add_option("--map", config.map_path, "Map (map_server YAML) for --walls-of")->check(CLI::ExistingFile)->needs(walls);
+  walls->needs("--map");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : kExitBadInput;
+  }
+  if (!config.walls_world_path.empty()) {
+    try {
+      std::vector<tsdslam::slam::Pose2> poses;
+      for (const auto& p : tsdslam::io::ReadTum(config.trajectory_path)) poses.push_back(p.pose);
+      const tsdslam::sim::WallCoverage c = tsdslam::sim::CheckWallCoverage(
+          tsdslam::sim::LoadWorld(config.walls_world_path), tsdslam::io::ReadMapServer(config.map_path), poses);
+      std::printf("walls seen: %d points from %d poses, %d in the map (%.2f %%)\n", c.seen, c.poses, c.mapped,
+                  100.0 * c.ratio());
+      return c.seen > 0 ? 0 : kExitNoMatch;
+    } catch (const std::exception& e) {
+      std::cerr << "tsdslam-eval: error: " << e.what() << "\n";
+      return kExitBadInput;
+    }
   }
   if (config.relations_path.empty() && config.against_path.empty() && config.reference_path.empty() &&
       config.scans_path.empty()) {

@@ -116,7 +116,7 @@ int GlobalSlam::addNode(int robot, const LaserScan& scan, LaserScan integrated, 
     links_[static_cast<size_t>(node)].emplace_back(self.last_node, std::hypot(step.x, step.y));
     // Along a direction the registration left weak, the wheel odometry's edge decides; without
     // one, tracking's edge stays isotropic.
-    const std::optional<Pose2>& T_odom_last_node = nodes_[static_cast<size_t>(self.last_node)].scan.T_odom_sensor;
+    const std::optional<Pose2>& T_odom_last_node = nodes_[static_cast<size_t>(self.last_node)].T_odom_sensor;
     const bool with_wheel = lc.wheel_sigma_translation_per_m > 0.0 && T_odom_last_node && scan.T_odom_sensor &&
                             config_.localizer.use_odometry;
     graph_.addEdge({self.last_node, node, step,
@@ -146,15 +146,60 @@ int GlobalSlam::addNode(int robot, const LaserScan& scan, LaserScan integrated, 
     const LaserScan& smoothed = same_smoothing ? integrated : own;
     ScanCloud cloud = MakeScanCloud(smoothed, loc.match_max_range_m);
     std::vector<Eigen::Vector2d> points = MatchPoints(smoothed, loc);
-    nodes_.push_back({robot, self.travel_m, std::move(integrated), excluded ? *excluded : std::vector<uint8_t>{},
-                      std::move(cloud), std::move(points), probe});
+    // Kept for the node's lifetime: no spare capacity (it would double what nodes hold).
+    cloud.points_sensor.shrink_to_fit();
+    cloud.normals_sensor.shrink_to_fit();
+    points.shrink_to_fit();
+    Node made{robot, self.travel_m, integrated.stamp_s, integrated.T_odom_sensor, nullptr, probe};
+    made.data = std::make_shared<const NodeData>(NodeData{std::move(integrated), excluded ? *excluded : std::vector<uint8_t>{},
+                                                          std::move(cloud), std::move(points)});
+    nodes_.push_back(std::move(made));
   }
   self.last_node = node;
   self.T_grid_last_node = T_grid_sensor;
+  if (lc.covered_radius_m > 0.0) {
+    Node& made = nodes_.back();
+    made.covered = !probe && coveredByOlder(node);
+    if (made.covered || probe) self.to_release.push_back(node);
+    releasePassed(robot);
+  }
 
   ++stats_.nodes;
   if (probe) ++stats_.probe_nodes;
   return node;
+}
+
+GlobalSlam::NodeScan GlobalSlam::nodeScan(int node) const {
+  const Node& n = nodes_[static_cast<size_t>(node)];
+  if (!n.data) return {nullptr, nullptr, n.probe};
+  return {std::shared_ptr<const LaserScan>(n.data, &n.data->scan),
+          std::shared_ptr<const std::vector<uint8_t>>(n.data, &n.data->excluded), n.probe};
+}
+
+bool GlobalSlam::coveredByOlder(int node) const {
+  const LoopClosureConfig& lc = config_.loop_closure;
+  const Node& me = nodes_[static_cast<size_t>(node)];
+  const Pose2& T_map_node = graph_.pose(node);
+  for (int k = 0; k < node; ++k) {
+    const Node& other = nodes_[static_cast<size_t>(k)];
+    if (!other.inMaps() || other.covered || sameStretch(other, me)) continue;
+    const Pose2& T_map_other = graph_.pose(k);
+    if ((T_map_other.translation() - T_map_node.translation()).norm() <= lc.covered_radius_m &&
+        std::abs(WrapAngle(T_map_other.theta - T_map_node.theta)) <= lc.covered_rotation_rad)
+      return true;
+  }
+  return false;
+}
+
+void GlobalSlam::releasePassed(int robot) {
+  Robot& self = robots_[static_cast<size_t>(robot)];
+  while (!self.to_release.empty()) {
+    Node& n = nodes_[static_cast<size_t>(self.to_release.front())];
+    if (self.travel_m - n.travel_m < config_.loop_closure.release_after_travel_m) break;
+    n.data.reset();
+    ++stats_.released_nodes;
+    self.to_release.pop_front();
+  }
 }
 
 bool GlobalSlam::attemptLoop(int robot, int node) {
@@ -213,6 +258,7 @@ bool GlobalSlam::tryCloseLoop(int robot, int node, bool retry) {
   const LoopClosureConfig& lc = config_.loop_closure;
   const Robot& self = robots_[static_cast<size_t>(robot)];
   const Node& me = nodes_[static_cast<size_t>(node)];
+  if (!me.data) return false;  // released (a retry of an old node)
   const Pose2 T_map_guess = graph_.pose(node);
   // A robot that fails to register where the map is (back on mapped ground, more drift than the
   // cap) searches wider.
@@ -239,7 +285,7 @@ bool GlobalSlam::tryCloseLoop(int robot, int node, bool retry) {
   const int end = retry ? graph_.nodeCount() : node;
   for (int k = 0; k < end; ++k) {
     const Node& other = nodes_[static_cast<size_t>(k)];
-    if (k == node || other.probe || sameStretch(other, me)) continue;
+    if (k == node || !other.inMaps() || sameStretch(other, me)) continue;
     const double d = (graph_.pose(k).translation() - T_map_guess.translation()).norm();
     if (d < lc.search_radius_m + window_to(k).translation_m) eligible.emplace_back(d, k);
   }
@@ -269,7 +315,7 @@ bool GlobalSlam::tryCloseLoop(int robot, int node, bool retry) {
   if (!best) return false;
   const Pose2 T_candidate_node = Between(graph_.pose(best->candidate), best->T_map_sensor);
   graph_.addEdge({best->candidate, node, T_candidate_node, LoopEdgeInformation(best->T_map_sensor, best->information, lc), lc.loop_robust_scale});
-  loop_closures_.push_back({best->candidate, node, nodes_[static_cast<size_t>(best->candidate)].scan.stamp_s, me.scan.stamp_s,
+  loop_closures_.push_back({best->candidate, node, nodes_[static_cast<size_t>(best->candidate)].stamp_s, me.stamp_s,
                             T_candidate_node, retry});
   if (nodes_[static_cast<size_t>(best->candidate)].robot != me.robot) ++stats_.loops_between_robots;
   graph_.optimize(PoseGraphOptimizeConfig{});
@@ -310,7 +356,7 @@ std::optional<GlobalSlam::LoopMatch> GlobalSlam::matchSubmap(int node, int candi
   std::vector<std::pair<const ScanCloud*, Pose2>> clouds;
   std::vector<int> submap_nodes;
   auto take = [&](int k) {
-    clouds.emplace_back(&nodes_[static_cast<size_t>(k)].cloud, graph_.pose(k));
+    clouds.emplace_back(&nodes_[static_cast<size_t>(k)].data->cloud, graph_.pose(k));
     submap_nodes.push_back(k);
   };
   // (Never the node's own stretch of driving: a retry's candidate may be newer than the node.)
@@ -318,18 +364,18 @@ std::optional<GlobalSlam::LoopMatch> GlobalSlam::matchSubmap(int node, int candi
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
     if (k == node || cand.travel_m - n.travel_m > lc.submap_half_travel_m || sameStretch(n, me)) break;
-    if (!n.probe) take(k);
+    if (n.inMaps()) take(k);
   }
   for (int k = candidate + 1; k < graph_.nodeCount() && static_cast<int>(clouds.size()) < lc.submap_max_nodes; ++k) {
     const Node& n = nodes_[static_cast<size_t>(k)];
     if (n.robot != cand.robot) continue;
     if (k == node || n.travel_m - cand.travel_m > lc.submap_half_travel_m || sameStretch(n, me)) break;
-    if (!n.probe) take(k);
+    if (n.inMaps()) take(k);
   }
 
   // Wide search, then ICP with a loose prior.
   const LocalizerConfig& loc = config_.localizer;
-  const std::vector<Eigen::Vector2d>& points = me.points;
+  const std::vector<Eigen::Vector2d>& points = me.data->points;
   if (points.size() < 20) return std::nullopt;
   VirtualScan model = RenderClouds(clouds, T_map_guess, kSubmapRays, loc.raycast.max_range_m);
   if (model.hitCount() < 20) return std::nullopt;
@@ -372,8 +418,8 @@ std::optional<GlobalSlam::LoopMatch> GlobalSlam::matchSubmap(int node, int candi
     FreeSpaceConflicts mine, theirs;
     for (int k : submap_nodes) {
       const Node& n = nodes_[static_cast<size_t>(k)];
-      CountFreeSpaceConflicts(me.points, reg.T_map_sensor, n.scan, graph_.pose(k), lc.free_space_margin_m, &mine);
-      CountFreeSpaceConflicts(n.points, graph_.pose(k), me.scan, reg.T_map_sensor, lc.free_space_margin_m, &theirs);
+      CountFreeSpaceConflicts(points, reg.T_map_sensor, n.data->scan, graph_.pose(k), lc.free_space_margin_m, &mine);
+      CountFreeSpaceConflicts(n.data->points, graph_.pose(k), me.data->scan, reg.T_map_sensor, lc.free_space_margin_m, &theirs);
     }
     if (std::max(mine.ratio(), theirs.ratio()) > lc.max_free_space_conflict_ratio) return std::nullopt;
   }
@@ -474,8 +520,8 @@ TsdGrid GlobalSlam::buildGrid(bool full, std::vector<int>* in_grid) {
   for (int k = 0; k < graph_.nodeCount(); ++k) {
     const Pose2 T_map_node = graph_.pose(k);
     const Node& n = nodes_[static_cast<size_t>(k)];
-    if (n.probe || (!full && !nearRobot(T_map_node, lc.rebuild_local_m))) continue;
-    Integrate(grid, n.scan, T_map_node, integration, n.excluded.empty() ? nullptr : &n.excluded);
+    if (!n.inMaps() || (!full && !nearRobot(T_map_node, lc.rebuild_local_m))) continue;
+    Integrate(grid, n.data->scan, T_map_node, integration, n.data->excluded.empty() ? nullptr : &n.data->excluded);
     in_grid->push_back(k);
   }
   return grid;
@@ -484,8 +530,9 @@ TsdGrid GlobalSlam::buildGrid(bool full, std::vector<int>* in_grid) {
 void GlobalSlam::integrateNode(TsdGrid* grid, int node) {
   ScopedTimer timer(&stats_.rebuild_s);
   const Node& n = nodes_[static_cast<size_t>(node)];
-  if (n.probe) return;
-  Integrate(*grid, n.scan, graph_.pose(node), rebuildIntegration(false), n.excluded.empty() ? nullptr : &n.excluded);
+  if (!n.inMaps()) return;
+  Integrate(*grid, n.data->scan, graph_.pose(node), rebuildIntegration(false),
+            n.data->excluded.empty() ? nullptr : &n.data->excluded);
 }
 
 void GlobalSlam::applyCorrection(const MapCorrection& plan, const std::vector<int>& in_grid) {
@@ -531,14 +578,16 @@ RefinementResult GlobalSlam::refine() {
   const Eigen::Matrix3d information = DiagonalInformation(rc.sigma_translation_m, rc.sigma_rotation_rad);
   for (int k = first; k < n; ++k) {
     const Node& me = nodes_[static_cast<size_t>(k)];
+    if (!me.data) continue;  // released: its place is served by the node that covers it
     const Pose2 T_map_node = graph_.pose(k);
     // At most max_points of the scan's points, evenly spread.
     points.clear();
-    const size_t count = me.points.size(), used = std::min(count, static_cast<size_t>(rc.max_points));
-    for (size_t q = 0; q < used; ++q) points.push_back(me.points[q * count / used]);
+    const std::vector<Eigen::Vector2d>& mine = me.data->points;
+    const size_t count = mine.size(), used = std::min(count, static_cast<size_t>(rc.max_points));
+    for (size_t q = 0; q < used; ++q) points.push_back(mine[q * count / used]);
     partners.clear();
     for (int j = 0; j < k; ++j) {
-      if (nodes_[static_cast<size_t>(j)].probe) continue;
+      if (!nodes_[static_cast<size_t>(j)].inMaps()) continue;
       const double d = (graph_.pose(j).translation() - T_map_node.translation()).norm();
       if (d <= rc.radius_m) partners.emplace_back(d, j);
     }
@@ -565,7 +614,8 @@ RefinementResult GlobalSlam::refine() {
       for (int q = std::max(0, at - rc.submap_half_nodes);
            q <= std::min(static_cast<int>(path.size()) - 1, at + rc.submap_half_nodes); ++q) {
         const int node = path[static_cast<size_t>(q)];
-        if (node != k && !nodes_[static_cast<size_t>(node)].probe) clouds.emplace_back(&nodes_[static_cast<size_t>(node)].cloud, graph_.pose(node));
+        const Node& q_node = nodes_[static_cast<size_t>(node)];
+        if (node != k && q_node.inMaps()) clouds.emplace_back(&q_node.data->cloud, graph_.pose(node));
       }
       ++result.pairs_tried;
       const VirtualScan model = RenderClouds(clouds, T_map_node, kSubmapRays, config_.localizer.raycast.max_range_m);
@@ -583,7 +633,7 @@ RefinementResult GlobalSlam::refine() {
 
 bool GlobalSlam::gridDiffersFromGraph() const {
   for (int k = 0; k < graph_.nodeCount(); ++k) {
-    if (nodes_[static_cast<size_t>(k)].probe) continue;
+    if (!nodes_[static_cast<size_t>(k)].inMaps()) continue;
     const Pose2 d = Between(mapped_poses_[static_cast<size_t>(k)], graph_.pose(k));
     if (std::hypot(d.x, d.y) > 1e-6 || std::abs(d.theta) > 1e-7) return true;
   }

@@ -96,6 +96,7 @@ int Server::addToGraph(NodeItem& item, const slam::Pose2& T_grid_node, const sla
   set_node(node);
   search_queue_.push_back(node);
   nodes_count_ = static_cast<uint32_t>(global_.nodeCount());
+  nodes_released_ = static_cast<uint32_t>(global_.releasedNodes());
   return node;
 }
 

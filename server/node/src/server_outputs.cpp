@@ -197,6 +197,7 @@ ServerStats Server::stats(bool with_trajectories) const {
   s.map_tiles_published = tiles_published_;
   s.map_version = map_version_;
   s.nodes = nodes_count_;
+  s.nodes_released = nodes_released_;
   s.loops_closed = loops_closed_;
   s.loops_between_robots = loops_between_robots_;
   s.corrections = corrections_published_;
@@ -230,7 +231,7 @@ void Server::updateExport(double budget_s, bool finish) {
     export_todo_.clear();
     for (int k = 0; k < global_.nodeCount(); ++k) {
       const slam::GlobalSlam::NodeScan n = global_.nodeScan(k);
-      if (!n.probe) export_todo_.emplace_back(n, global_.graph().pose(k));
+      if (!n.probe && n.scan) export_todo_.emplace_back(n, global_.graph().pose(k));
     }
     export_snapshot_nodes_ = global_.nodeCount();
     export_cursor_ = 0;
@@ -239,7 +240,7 @@ void Server::updateExport(double budget_s, bool finish) {
   if (!export_next_) return;
   while (export_cursor_ < export_todo_.size() && (finish || SecondsSince(start) < budget_s)) {
     const auto& [n, T_map_node] = export_todo_[export_cursor_++];
-    slam::Integrate(*export_next_, *n.scan, T_map_node, unsmoothed_integration_, n.excluded->empty() ? nullptr : n.excluded);
+    slam::Integrate(*export_next_, *n.scan, T_map_node, unsmoothed_integration_, n.excluded->empty() ? nullptr : n.excluded.get());
   }
   if (export_cursor_ < export_todo_.size()) return;
   {

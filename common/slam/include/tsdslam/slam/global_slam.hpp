@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -41,6 +42,7 @@ struct GlobalSlamStats {
   int loops_between_robots = 0;  // of them: a node of one robot matched against another's
   int loop_retries = 0;  // nodes that searched again after a closure moved them far
   int map_rebuilds = 0;
+  int released_nodes = 0;  // nodes that let their scans go (LoopClosureConfig::covered_radius_m)
   int corrections = 0;   // closures whose correction reached the map (a new grid frame or a rebuild)
   // Where the time went (steady clock, seconds): searching for and closing loops (with the graph
   // optimizations), rebuilding the map.
@@ -126,21 +128,21 @@ class GlobalSlam {
   int lastNode(int robot) const { return robots_[static_cast<size_t>(robot)].last_node; }
   const Pose2& lastNodeGridPose(int robot) const { return robots_[static_cast<size_t>(robot)].T_grid_last_node; }
   int nodeRobot(int node) const { return nodes_[static_cast<size_t>(node)].robot; }
-  double nodeStamp(int node) const { return nodes_[static_cast<size_t>(node)].scan.stamp_s; }
+  double nodeStamp(int node) const { return nodes_[static_cast<size_t>(node)].stamp_s; }
   const GlobalSlamStats& stats() const { return stats_; }
 
-  /// A node's scan as integration saw it (ranges smoothed) and the beams left out of it. The
-  /// pointers stay valid, and what they point at unchanged, for the GlobalSlam's lifetime: a
-  /// reader may use them without the owner's lock once it got them under it.
+  /// A node's scan as integration saw it (ranges smoothed) and the beams left out of it; null
+  /// once the node let its scan go (LoopClosureConfig::covered_radius_m). What they point at
+  /// stays unchanged, and alive while a copy is held: a reader may use them without the owner's
+  /// lock once it got them under it.
   struct NodeScan {
-    const LaserScan* scan;
-    const std::vector<uint8_t>* excluded;  // empty: none
+    std::shared_ptr<const LaserScan> scan;
+    std::shared_ptr<const std::vector<uint8_t>> excluded;  // empty: none
     bool probe;
   };
-  NodeScan nodeScan(int node) const {
-    const Node& n = nodes_[static_cast<size_t>(node)];
-    return {&n.scan, &n.excluded, n.probe};
-  }
+  NodeScan nodeScan(int node) const;
+  /// Nodes that let their scans go (covered by an older node's).
+  int releasedNodes() const { return stats_.released_nodes; }
 
   /// A loop closed: the match of the node's scan against the submap around the candidate, as
   /// the relative pose of the node in the candidate's frame (what the loop edge measures).
@@ -161,17 +163,29 @@ class GlobalSlam {
     double last_closure_travel_m = 0.0;
     int failed_since_closure = 0;   // registrations judged failed since the last closure
     double last_rebuild_travel_m = 0.0;
+    std::deque<int> to_release;     // covered nodes and probes, oldest first
   };
-  struct Node {
-    int robot;
-    double travel_m;
+  // What a node needs to be matched against and mapped from; a covered node lets it go.
+  struct NodeData {
     LaserScan scan;                 // ranges smoothed as integration smooths them
     std::vector<uint8_t> excluded;  // footprint filter's beams (empty: none)
     ScanCloud cloud;                // for submaps (loop closure)
     std::vector<Eigen::Vector2d> points;  // MatchPoints of the scan, for closing loops
+  };
+  struct Node {
+    int robot;
+    double travel_m;
+    double stamp_s;
+    std::optional<Pose2> T_odom_sensor;  // the scan's, for the wheel odometry's edge
+    std::shared_ptr<const NodeData> data;  // null once released
     /// A lost robot's scan that failed to register, kept only to search for loops from and
     /// for the graph (LoopClosureConfig::probe_when_lost): never in the map or a submap.
     bool probe = false;
+    /// Made near an older node that keeps its scan (covered_radius_m): lets its own go once its
+    /// robot has driven release_after_travel_m past it.
+    bool covered = false;
+    // In submaps, map rebuilds and the export.
+    bool inMaps() const { return !probe && data != nullptr; }
   };
   // An accepted match of a node against the submap around an older one.
   struct LoopMatch {
@@ -181,6 +195,12 @@ class GlobalSlam {
     Eigen::Matrix3d information;  // the match's own (ICP), about the sensor in map axes
   };
 
+  // An older node that keeps its scan lies within covered_radius_m and covered_rotation_rad of
+  // the node (not on its own stretch of driving).
+  bool coveredByOlder(int node) const;
+  // The robot's covered nodes (and probes) it has driven release_after_travel_m past let their
+  // scans go.
+  void releasePassed(int robot);
   // Nodes a and b lie on one robot's path less than min_travel_m apart (no loop between them).
   bool sameStretch(const Node& a, const Node& b) const;
   // retry: an older node searching again after a correction moved it (never "lost").

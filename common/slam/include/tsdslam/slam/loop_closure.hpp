@@ -13,8 +13,8 @@
 // space the other saw free. After the graph is optimized the shared map is rebuilt from the
 // corrected poses.
 //
-// On by default in tsdslam-offline (--no-loop-closure: tracking alone); the server does not run
-// it yet. A correction that moves the map around the robots rigidly (the best 2D rigid fit of
+// On by default in tsdslam-offline (--no-loop-closure: tracking alone) and in the server (its
+// global SLAM thread). A correction that moves the map around the robots rigidly (the best 2D rigid fit of
 // the nearby nodes, from where they were integrated to where the graph now puts them, leaves
 // them within rebuild_min_correction_*) moves the grid's frame instead: tracking goes on in the
 // grid, the graph's poses are the grid's carried by that transform (the "loop closure:" line of
@@ -55,6 +55,19 @@ struct LoopClosureConfig {
   /// repeat its neighbours in the graph, the rebuilds and the published map.
   double node_min_travel_m = 0.2;
   double node_min_rotation_rad = 0.1;
+  /// Revisits: a node made within covered_radius_m and covered_rotation_rad of an older node of
+  /// any robot that keeps its scan (graph poses; not the node's own stretch of driving) is
+  /// covered. It keeps its place in the graph (pose, edges, loops, the trajectory through it)
+  /// but lets its scan, cloud and points go once its robot has driven release_after_travel_m
+  /// past it (its own loop search and the retries are done by then): the older node serves
+  /// that place in submaps, map rebuilds and refinement. The scans kept then follow the area
+  /// mapped rather than the time driven: a node keeps about 0.6 KB instead of its scan's 20 -
+  /// 60 KB, and the rebuilds do not grow with the hours the robots patrol. A changed place
+  /// keeps the older view on a rebuild. Probes let their scans go too, after the same driving.
+  /// 0: every node keeps its scan.
+  double covered_radius_m = 0.0;
+  double covered_rotation_rad = 0.35;
+  double release_after_travel_m = 6.0;
   /// Submap: the candidate's neighbours within this much driving on each side.
   double submap_half_travel_m = 3.0;
   int submap_max_nodes = 21;

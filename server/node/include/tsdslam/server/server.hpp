@@ -133,6 +133,7 @@ struct ServerStats {
   uint32_t map_tiles_published = 0;
   uint32_t map_version = 0;
   uint32_t nodes = 0;  // pose-graph nodes
+  uint32_t nodes_released = 0;  // of them: covered by an older node, their scans let go
   uint32_t loops_closed = 0;
   uint32_t loops_between_robots = 0;
   uint32_t corrections = 0;  // map corrections (see PoseEvent::corrections)
@@ -277,6 +278,7 @@ class Server {
   std::deque<LoopClosureEvent> recent_loops_;
   std::vector<std::string> robot_names_;  // by robot index
   std::atomic<uint32_t> nodes_count_{0};
+  std::atomic<uint32_t> nodes_released_{0};
   std::atomic<uint32_t> loops_closed_{0};
   std::atomic<uint32_t> loops_between_robots_{0};
   std::atomic<uint32_t> map_rebuilds_{0};

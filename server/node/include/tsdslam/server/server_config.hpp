@@ -128,7 +128,8 @@ struct ServerConfig {
   /// set slam.tracker's. Unlike tsdslam-offline, whose only output is the final trajectory, the
   /// server has robots receiving poses as it goes: corrections reach tracking (and so those
   /// poses) only when a robot's map around it is off by more than 0.3 m / 0.06 rad, or has moved
-  /// by more than 1 m / 0.2 rad (ServerSlamDefaults).
+  /// by more than 1 m / 0.2 rad, and a node made within 0.3 m of an older one lets its scan go
+  /// (ServerSlamDefaults).
   slam::SlamConfig slam = ServerSlamDefaults();
 
   static slam::SlamConfig ServerSlamDefaults() {
@@ -137,6 +138,9 @@ struct ServerConfig {
     c.loop_closure.apply_min_correction_rad = 0.2;
     c.loop_closure.rebuild_min_correction_m = 0.3;
     c.loop_closure.rebuild_min_correction_rad = 0.06;
+    // Robots that patrol mapped ground for hours: the nodes that keep their scans follow the
+    // area mapped, not the time driven.
+    c.loop_closure.covered_radius_m = 0.3;
     return c;
   }
 
