@@ -55,16 +55,24 @@ Entity CreateSubscriber(const Participant& participant, const std::string& parti
 }
 
 std::string WriterPartition(dds_entity_t reader, dds_instance_handle_t publication_handle) {
+  return DescribeWriter(reader, publication_handle).partition;
+}
+
+MatchedWriter DescribeWriter(dds_entity_t reader, dds_instance_handle_t publication_handle) {
   dds_builtintopic_endpoint_t* endpoint = dds_get_matched_publication_data(reader, publication_handle);
   if (endpoint == nullptr) return {};
-  std::string result;
+  MatchedWriter result;
   uint32_t n = 0;
   char** names = nullptr;
   if (endpoint->qos != nullptr && dds_qget_partition(endpoint->qos, &n, &names)) {
-    if (n == 1 && names != nullptr && names[0] != nullptr) result = names[0];
+    if (n == 1 && names != nullptr && names[0] != nullptr) result.partition = names[0];
     for (uint32_t i = 0; i < n; ++i) dds_free(names[i]);
     dds_free(names);
   }
+  // FNV-1a over the 16 bytes of the GUID (never 0 in practice; 0 is kept for "unmatched").
+  uint64_t hash = 14695981039346656037ull;
+  for (const uint8_t byte : endpoint->key.v) hash = (hash ^ byte) * 1099511628211ull;
+  result.identity = hash == 0 ? 1 : hash;
   dds_builtintopic_free_endpoint(endpoint);
   return result;
 }

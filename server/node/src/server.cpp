@@ -59,13 +59,13 @@ Server::Dds::Dds(const ServerConfig& config, const std::string& participant_conf
   waitset.attach(wake.get());
 }
 
-const std::string& Server::Dds::writerPartition(dds_entity_t reader, dds_instance_handle_t handle) {
+const dds::MatchedWriter& Server::Dds::matchedWriter(dds_entity_t reader, dds_instance_handle_t handle) {
   // Writers come and go (a robot restarting makes a new one); the table is a cache.
   constexpr size_t kMaxWritersRemembered = 4096;
-  auto it = writer_partitions.find(handle);
-  if (it == writer_partitions.end()) {
-    if (writer_partitions.size() > kMaxWritersRemembered) writer_partitions.clear();
-    it = writer_partitions.emplace(handle, dds::WriterPartition(reader, handle)).first;
+  auto it = matched_writers.find(handle);
+  if (it == matched_writers.end()) {
+    if (matched_writers.size() > kMaxWritersRemembered) matched_writers.clear();
+    it = matched_writers.emplace(handle, dds::DescribeWriter(reader, handle)).first;
   }
   return it->second;
 }

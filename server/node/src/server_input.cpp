@@ -30,7 +30,7 @@ void Server::handleAnnounces() {
       rejected_unknown_++;
       return;
     }
-    if (dds_->writerPartition(dds_->announce_reader.get(), info.publication_handle) != dds::RobotPartition(name)) {
+    if (dds_->matchedWriter(dds_->announce_reader.get(), info.publication_handle).partition != dds::RobotPartition(name)) {
       RejectLog().warn("announce/" + name, "announce of '{}' rejected: not written in partition {}", name,
                        dds::RobotPartition(name));
       rejected_unknown_++;
@@ -149,7 +149,8 @@ void Server::handleScans() {
       reject(nullptr, tsdslam_wire_REJECT_UNKNOWN_ROBOT, name.empty() ? "?" : name, "not configured or announced");
       return;
     }
-    if (dds_->writerPartition(dds_->scan_reader.get(), info.publication_handle) != dds::RobotPartition(name)) {
+    const dds::MatchedWriter& writer = dds_->matchedWriter(dds_->scan_reader.get(), info.publication_handle);
+    if (writer.partition != dds::RobotPartition(name)) {
       reject(robot, tsdslam_wire_REJECT_UNKNOWN_ROBOT, name,
              "written outside partition " + dds::RobotPartition(name) + " (another robot speaking for it?)");
       return;
@@ -159,7 +160,10 @@ void Server::handleScans() {
       reject(robot, rejection->reason, name, rejection->message);
       return;
     }
-    admitScan(robot, name, std::move(scan), wire.seq, received, info.publication_handle);
+    // The writer's GUID, not its publication handle: a robot rediscovered after a blackout longer
+    // than the participant lease keeps its run (and its odometry bridge); a restarted one starts a
+    // new run.
+    admitScan(robot, name, std::move(scan), wire.seq, received, writer.identity);
   });
 }
 

@@ -82,9 +82,9 @@ struct Server::Dds {
   // What was last published per tile (grid thread only).
   io::TileDiffer tiles;
   uint32_t map_round = 0;
-  // The partition of each writer seen (receive thread only).
-  const std::string& writerPartition(dds_entity_t reader, dds_instance_handle_t handle);
-  std::map<dds_instance_handle_t, std::string> writer_partitions;
+  // The partition and identity of each writer seen (receive thread only).
+  const dds::MatchedWriter& matchedWriter(dds_entity_t reader, dds_instance_handle_t handle);
+  std::map<dds_instance_handle_t, dds::MatchedWriter> matched_writers;
 };
 
 // A tracked scan on its way to the map: integrated by the mapping thread, or (probe) only

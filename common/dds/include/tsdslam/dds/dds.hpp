@@ -216,6 +216,19 @@ int Reader<T>::matchedWriters() const {
 /// partition is what DDS Security grants per identity, so it authenticates who wrote a sample.
 std::string WriterPartition(dds_entity_t reader, dds_instance_handle_t publication_handle);
 
+/// A writer a reader has matched, from a sample's publication handle.
+struct MatchedWriter {
+  /// As WriterPartition.
+  std::string partition;
+  /// A 64-bit hash of the writer's GUID; 0 when it is no longer matched. The GUID outlives the
+  /// match: a writer whose participant's lease expired (a link cut for longer than the lease) and
+  /// that is discovered again keeps it, while its publication handle is a new one. A new writer
+  /// (a restarted client) has a new GUID. With DDS Security the GUID's prefix is bound to the
+  /// authenticated identity, so it cannot be borrowed by another participant.
+  uint64_t identity = 0;
+};
+MatchedWriter DescribeWriter(dds_entity_t reader, dds_instance_handle_t publication_handle);
+
 /// Copies a C string into a bounded IDL string member (char[N]), truncating; always terminated.
 template <size_t N>
 void CopyBounded(char (&dst)[N], const std::string& src) {
