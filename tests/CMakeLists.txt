@@ -1,10 +1,11 @@
 include(GoogleTest)
 
-# tsdslam_add_test(<name> SOURCES ... LIBS ... [LABELS ...] [SERIAL]): one gtest binary, tests
-# discovered. SERIAL: its tests run alone (timing over an emulated link must not compete with
-# the CPU-bound accuracy tests of a parallel ctest).
+# tsdslam_add_test(<name> SOURCES ... LIBS ... [LABELS ...] [SERIAL] [TIMEOUT S]): one gtest
+# binary, tests discovered. SERIAL: its tests run alone (timing over an emulated link must not
+# compete with the CPU-bound accuracy tests of a parallel ctest). TIMEOUT: seconds each of its
+# tests may take (default: ctest's --timeout).
 function(tsdslam_add_test name)
-  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} tsdslam::test_support GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
@@ -15,7 +16,11 @@ function(tsdslam_add_test name)
   if(ARG_LABELS)
     set(labels ${ARG_LABELS})
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" RUN_SERIAL ${ARG_SERIAL} DISCOVERY_TIMEOUT 60)
+  set(timeout)
+  if(ARG_TIMEOUT)
+    set(timeout TIMEOUT ${ARG_TIMEOUT})
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" RUN_SERIAL ${ARG_SERIAL} ${timeout} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 add_subdirectory(support)

@@ -17,7 +17,8 @@
 #   PCT      integer frame loss per direction, 0..100 (default 0)
 #   BYTES    tbf bucket size (default 4000: about 3 full 1400 B datagrams at once, a small radio queue)
 #   MS       tbf latency: the longest a frame may wait in the queue before it is dropped (default 300)
-# "up" on a link that is already up only changes rate and loss (running processes keep going);
+# "up" on a link that is already up only changes rate and loss (running processes keep going;
+# --loss 100 on a link that is up is a blackout);
 # "down" on a link that is not there does nothing. Exit codes: 0 ok, 2 bad arguments, 1 a command
 # failed, 77 this machine cannot do it (not root, no ip netns, no tc tbf, no nft), with a message
 # starting "skipping:".
@@ -118,14 +119,19 @@ shape_side() {
     ip netns exec "$ns" tc qdisc replace dev "$dev" root tbf rate "$rate" burst "$burst" latency "${latency}ms" ||
       die "tc tbf on $dev in $ns failed (rate '$rate', burst $burst, latency ${latency}ms)"
   fi
-  ip netns exec "$ns" nft delete table netdev jam 2>/dev/null || true
-  # Two counters: every IP frame that arrived, and those dropped on purpose.
+  # Two counters: every IP frame that arrived, and those dropped on purpose. 100 % is every frame
+  # (numgen's "mod 100" values are 0..99: "< 100" is out of its range). The table is replaced in
+  # one nft transaction: no frame passes unfiltered while the loss changes (a blackout begins).
+  local drop="numgen random mod 100 < $loss"
+  [ "$loss" != 100 ] || drop=""
   ip netns exec "$ns" nft -f - <<EOF || die "nft ingress filter on $dev in $ns failed"
+table netdev jam
+delete table netdev jam
 table netdev jam {
   chain in {
     type filter hook ingress device $dev priority 0; policy accept;
     meta protocol ip counter comment "ip frames in"
-    meta protocol ip numgen random mod 100 < $loss counter drop comment "dropped (loss $loss %)"
+    meta protocol ip $drop counter drop comment "dropped (loss $loss %)"
   }
 }
 EOF

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -45,21 +46,32 @@ struct LinkRun {
   std::string json;
 };
 
-LinkRun RunLink(const std::string& rate, int loss, bool constrained = false) {
+// `extra`: more run-link.sh arguments (and part of the output directory's name).
+LinkRun RunLink(const std::string& rate, int loss, bool constrained = false, const std::string& extra = "") {
   LinkRun run;
   run.dir = ::testing::TempDir() + "/tsdslam-jammed-" + std::to_string(getpid()) + "-" +
-            (rate == "none" ? std::string("reference") : rate + "-" + std::to_string(loss));
+            (rate == "none" ? std::string("reference") : rate + "-" + std::to_string(loss)) +
+            (extra.empty() ? "" : "-extra");
   std::filesystem::remove_all(run.dir);
   std::filesystem::create_directories(run.dir);
   const std::string command = "TSDSLAM_BIN_DIR=" + kBin + " " + kRepo + "/deploy/jammed/run-link.sh --rate " +
                               rate + " --loss " + std::to_string(loss) + " --profile radio" +
-                              (constrained ? " --check-tiles --adaptive" : "") + " --out " + run.dir +
-                              " > " + run.dir + "/run.stdout 2> " + run.dir + "/run.stderr";
+                              (constrained ? " --check-tiles --adaptive" : "") + " " + extra + " --out " +
+                              run.dir + " > " + run.dir + "/run.stdout 2> " + run.dir + "/run.stderr";
   const int status = std::system(command.c_str());
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   run.stderr_text = ReadText(run.dir + "/run.stderr");
   run.json = ReadText(run.dir + "/result.json");
   return run;
+}
+
+// The script's "skipping: ..." line, for GTEST_SKIP.
+std::string SkipReason(const LinkRun& run) {
+  std::string why = run.stderr_text;
+  const size_t at = why.find("skipping:");
+  if (at != std::string::npos) why = why.substr(at);
+  while (!why.empty() && why.back() == '\n') why.pop_back();
+  return why;
 }
 
 // One test, so that ctest (which runs every discovered test in a process of its own) does each run
@@ -68,13 +80,7 @@ TEST(JammedLink, At256kbit10PercentLossPoseRateAndErrorHold) {
   // The constrained run first: when the machine cannot do it, the reference is not needed.
   // The robot adapts its scan rate to the link and assembles the shared map from the tiles.
   const LinkRun jammed = RunLink("256kbit", 10, /*constrained=*/true);
-  if (jammed.exit_code == 77) {
-    std::string why = jammed.stderr_text;
-    const size_t at = why.find("skipping:");
-    if (at != std::string::npos) why = why.substr(at);
-    while (!why.empty() && why.back() == '\n') why.pop_back();
-    GTEST_SKIP() << why;
-  }
+  if (jammed.exit_code == 77) GTEST_SKIP() << SkipReason(jammed);
   ASSERT_EQ(jammed.exit_code, 0) << "run-link.sh 256kbit/10 % failed; files in " << jammed.dir << "\n"
                                  << jammed.stderr_text << jammed.json;
   const LinkRun reference = RunLink("none", 0);
@@ -112,6 +118,41 @@ TEST(JammedLink, At256kbit10PercentLossPoseRateAndErrorHold) {
   EXPECT_LE(*error, allowed) << "jammed " << *error << " m vs unconstrained " << *reference_error << " m\n"
                              << jammed.json << "\n" << reference.json;
   EXPECT_LE(*error, 0.05) << jammed.json;
+}
+
+// A blackout of 3 minutes (the link cut both ways, 100 % loss) on the same 256 kbit/s, 10 % loss
+// link, 20 s into the robot's run; the robot keeps driving its round through it and for 15 s
+// after. About 4 minutes.
+TEST(JammedLink, AfterABlackoutOf3MinutesTrackingResumesWithinFiveSeconds) {
+  const LinkRun run = RunLink("256kbit", 10, /*constrained=*/true, "--blackout 20 180 --duration 215");
+  if (run.exit_code == 77) GTEST_SKIP() << SkipReason(run);
+  ASSERT_EQ(run.exit_code, 0) << "run-link.sh --blackout failed; files in " << run.dir << "\n"
+                              << run.stderr_text << run.json;
+  std::printf("blackout 180 s: %s\n", run.json.c_str());
+  auto figure = [&](const char* key) {
+    const auto v = JsonNumber(run.json, key);
+    EXPECT_TRUE(v) << key << " missing; files in " << run.dir << "\n" << run.json;
+    return v.value_or(std::nan(""));
+  };
+  // The link was really cut for the 3 minutes.
+  EXPECT_GE(figure("blackout_s"), 180.0) << run.json;
+  EXPECT_EQ(figure("blackout_poses_during"), 0) << run.json;
+  // Poses, and then tracking, within 5 s of the link's return.
+  EXPECT_LE(figure("blackout_first_pose_after_s"), 5.0) << run.json;
+  EXPECT_LE(figure("blackout_tracking_after_s"), 5.0) << run.json;
+  // The same client carried on: one run, or a second one bridged with odometry; never taken for
+  // a restarted client (that would re-localize without odometry, from where the robot was 3
+  // minutes before).
+  EXPECT_EQ(run.json.find("client restarted"), std::string::npos) << run.json;
+  // Accuracy over the whole run and after the blackout.
+  EXPECT_LE(figure("ate_rmse_m"), 0.05) << run.json;
+  EXPECT_LE(figure("ate_after_blackout_rmse_m"), 0.05) << run.json;
+  EXPECT_LE(figure("server_ate_rmse_m"), 0.05) << run.json;
+  // No lost map: the server's map after the run holds at least the occupied cells it held 1 s
+  // before the cut. (map_kept_ratio, which of those cells are still walls within 0.05 m, is
+  // printed: 0.95-0.98 with the odometry bridge, 0.78 for a robot re-joined at a wrong pose; its
+  // floor without a blackout is not measured yet, so it is not asserted.)
+  EXPECT_GE(figure("map_occupied_after") / figure("map_occupied_before"), 0.99) << run.json;
 }
 
 }  // namespace
