@@ -250,10 +250,10 @@ scan_rate=$(sed -n 's/.*rate_hz: *\([0-9.]*\).*/\1/p' "$scenario" | head -1)
 
 python3 - "$out" "$robot" "$rate" "$loss" "$profile" "${scan_rate:-40}" "$eval_line" "$server_eval_line" \
   "$t_start" "$t_end" "$((srv_tx1 - srv_tx0))" "$((bot_tx1 - bot_tx0))" "$(rate_bps "$rate")" \
-  "${blackout_for:-0}" "${duration:-0}" "$bin" <<'EOF' || status=1
+  "${blackout_for:-0}" "${duration:-0}" "$bin" "$(realpath "$scenario")" <<'EOF' || status=1
 import json, math, os, re, subprocess, sys
 (out, robot, rate, loss, profile, scan_rate, eval_line, server_eval_line,
- t_start, t_end, down_bytes, up_bytes, rate_bps, blackout_for, duration, bin_dir) = sys.argv[1:]
+ t_start, t_end, down_bytes, up_bytes, rate_bps, blackout_for, duration, bin_dir, scenario_path) = sys.argv[1:]
 scan_rate = float(scan_rate)
 r = {"rate": rate, "loss_pct": int(loss), "profile": profile}
 def ate(line):
@@ -403,6 +403,21 @@ if float(blackout_for) > 0:
     r["map_kept_exact_ratio"], r["map_kept_ratio"] = kx, kn
     kx, kn = kept(before, load_map(f"{out}/robot-map"))
     r["robot_map_kept_exact_ratio"], r["robot_map_kept_ratio"] = kx, kn
+    # The walls the robot saw before the cut (rays from its true path, tsdslam-eval --walls-of)
+    # that the final map still holds within 0.1 m: a robot that came back at a wrong pose and
+    # drew over the map erases some of them.
+    r["walls_before_cut_in_map_ratio"] = None
+    if ok_times and final is not None:
+        gt_before = f"{out}/{robot}.gt.before.tum"
+        with open(gt_before, "w") as f:
+            for line in open(f"{out}/{robot}.gt.tum"):
+                if line.strip() and not line.startswith('#') and float(line.split()[0]) < cut_s:
+                    f.write(line)
+        world = os.path.join(os.path.dirname(scenario_path), re.search(r'^world: *(\S+)', open(scenario_path).read(), re.M).group(1))
+        e = subprocess.run([f"{bin_dir}/tsdslam-eval", gt_before, "--walls-of", world, "--map", f"{out}/server/map.yaml"],
+                           capture_output=True, text=True)
+        m = re.search(r'walls seen: (\d+) points from \d+ poses, (\d+) in the map', e.stdout)
+        if m and int(m.group(1)) > 0: r["walls_before_cut_in_map_ratio"] = round(int(m.group(2)) / int(m.group(1)), 4)
 json.dump(r, open(f"{out}/result.json", "w"), indent=1)
 print(json.dumps(r))
 ok = r["ate_rmse_m"] is not None and received > 0

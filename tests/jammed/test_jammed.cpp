@@ -148,10 +148,11 @@ TEST(JammedLink, AfterABlackoutOf3MinutesTrackingResumesWithinFiveSeconds) {
   EXPECT_LE(figure("ate_rmse_m"), 0.05) << run.json;
   EXPECT_LE(figure("ate_after_blackout_rmse_m"), 0.05) << run.json;
   EXPECT_LE(figure("server_ate_rmse_m"), 0.05) << run.json;
-  // No lost map: the server's map after the run holds at least the occupied cells it held 1 s
-  // before the cut. (map_kept_ratio, which of those cells are still walls within 0.05 m, is
-  // printed: 0.95-0.98 with the odometry bridge, 0.78 for a robot re-joined at a wrong pose; its
-  // floor without a blackout is not measured yet, so it is not asserted.)
+  // No lost map: of the walls the robot saw before the cut (rays from its true path into the
+  // world), the server's final map holds at least 99 % within 0.1 m; and it holds at least the
+  // occupied cells it held 1 s before the cut. (map_kept_ratio, which of those cells are still
+  // walls within 0.05 m, is printed: later scans move a wall's cells by a cell or two.)
+  EXPECT_GE(figure("walls_before_cut_in_map_ratio"), 0.99) << run.json;
   EXPECT_GE(figure("map_occupied_after") / figure("map_occupied_before"), 0.99) << run.json;
 }
 

@@ -121,6 +121,8 @@ std::vector<yaml::Section> Sections(slam::SlamConfig* c) {
           yaml::Bind("covered_radius_m", &lc.covered_radius_m, "a node this near an older node that keeps its scan (and ...) is covered: it lets its scan go (0: never)"),
           yaml::Bind("covered_rotation_rad", &lc.covered_rotation_rad, "... turned less than this from it"),
           yaml::Bind("release_after_travel_m", &lc.release_after_travel_m, "... once its robot has driven this far past it"),
+          yaml::Bind("covered_node_min_travel_m", &lc.covered_node_min_travel_m, "after a covered node the next comes this far from it ..."),
+          yaml::Bind("covered_node_min_rotation_rad", &lc.covered_node_min_rotation_rad, "... or turned this much"),
           yaml::Bind("submap_half_travel_m", &lc.submap_half_travel_m, "the submap holds the candidate's neighbours within this much driving on each side"),
           yaml::Bind("submap_max_nodes", &lc.submap_max_nodes, "scans in a submap at most"),
           yaml::Bind("window_translation_m", &lc.window_translation_m, "search half-width right after a closure"),

@@ -65,14 +65,19 @@ int GlobalSlam::addRobot() {
   return static_cast<int>(robots_.size()) - 1;
 }
 
-bool NodeStepWanted(const LoopClosureConfig& config, const Pose2& T_grid_node, const Pose2& T_grid_sensor) {
+bool NodeStepWanted(const LoopClosureConfig& config, const Pose2& T_grid_node, const Pose2& T_grid_sensor,
+                    bool last_covered) {
   const Pose2 step = Between(T_grid_node, T_grid_sensor);
+  if (last_covered) {
+    return std::hypot(step.x, step.y) >= config.covered_node_min_travel_m ||
+           std::abs(step.theta) >= config.covered_node_min_rotation_rad;
+  }
   return std::hypot(step.x, step.y) >= config.node_min_travel_m || std::abs(step.theta) >= config.node_min_rotation_rad;
 }
 
 bool GlobalSlam::nodeWanted(int robot, const Pose2& T_grid_sensor) const {
   const Robot& self = robots_[static_cast<size_t>(robot)];
-  return self.last_node < 0 || NodeStepWanted(config_.loop_closure, self.T_grid_last_node, T_grid_sensor);
+  return self.last_node < 0 || NodeStepWanted(config_.loop_closure, self.T_grid_last_node, T_grid_sensor, lastNodeCovered(robot));
 }
 
 void GlobalSlam::countFailures(int robot, int scans) { robots_[static_cast<size_t>(robot)].failed_since_closure += scans; }

@@ -28,8 +28,9 @@ std::string LoopClosureConfig::validate() const {
   std::ostringstream why;
   if (!(node_min_travel_m >= 0.0 && node_min_rotation_rad >= 0.0))
     why << "node_min_travel_m and node_min_rotation_rad must not be negative";
-  else if (!(covered_radius_m >= 0.0 && covered_rotation_rad >= 0.0 && release_after_travel_m >= 0.0))
-    why << "covered_radius_m, covered_rotation_rad and release_after_travel_m must not be negative";
+  else if (!(covered_radius_m >= 0.0 && covered_rotation_rad >= 0.0 && release_after_travel_m >= 0.0 &&
+             covered_node_min_travel_m >= 0.0 && covered_node_min_rotation_rad >= 0.0))
+    why << "covered_radius_m, covered_rotation_rad, release_after_travel_m and covered_node_min_* must not be negative";
   else if (!(search_radius_m > 0.0 && min_travel_m >= 0.0 && attempt_every_m >= 0.0))
     why << "search_radius_m must be positive, min_travel_m and attempt_every_m >= 0";
   else if (!(submap_half_travel_m > 0.0 && submap_max_nodes >= 1))

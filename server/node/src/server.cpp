@@ -310,7 +310,8 @@ void Server::localizeLoop(Robot* robot) {
     // A graph node when far enough from the robot's last one (with loop closure): forwarded
     // to the global SLAM, which the robot's next scan waits for.
     const bool node = loops && !probe && forward &&
-                      (robot->anchor_item < 0 || slam::NodeStepWanted(lc, robot->T_grid_anchor, tracked.T_grid_sensor));
+                      (robot->anchor_item < 0 ||
+                       slam::NodeStepWanted(lc, robot->T_grid_anchor, tracked.T_grid_sensor, robot->last_node_covered.load()));
     if (forward) {
       auto mapping = std::make_unique<MappingItem>();
       mapping->robot = robot;

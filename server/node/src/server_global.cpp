@@ -92,7 +92,10 @@ int Server::addToGraph(NodeItem& item, const slam::Pose2& T_grid_node, const sla
   const bool informed = !item.probe && reg.accepted && !item.localize.dead_reckoned;
   const int node = global_.addNode(r, item.scan, item.integrated, excluded, T_grid_node,
                                    informed ? &reg.information : nullptr, item.probe, &T_grid_mapped);
-  if (!item.probe) publish(global_.graph().pose(node), node);
+  if (!item.probe) {
+    publish(global_.graph().pose(node), node);
+    item.robot->last_node_covered = global_.lastNodeCovered(r);
+  }
   set_node(node);
   search_queue_.push_back(node);
   nodes_count_ = static_cast<uint32_t>(global_.nodeCount());

@@ -149,6 +149,9 @@ struct Server::Robot {
     slam::Pose2 T_anchor_sensor;
   };
   std::vector<Answered> trajectory;
+  // The robot's last graph node is covered (global thread writes, localize thread reads): the
+  // next node comes at LoopClosureConfig::covered_node_min_*.
+  std::atomic<bool> last_node_covered{false};
   std::optional<Clock::time_point> last_received;
   bool silent = false;
   std::optional<slam::Pose2> resume_odom;     // odometry to bridge from (restored, or back from silence)

@@ -1,5 +1,7 @@
 // What the server puts out: the grid thread (map tiles, status, periodic snapshots, save
 // requests), the map in the map's frame, stats with corrected trajectories, files, snapshots.
+#include <malloc.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <shared_mutex>
@@ -24,6 +26,12 @@ void Server::gridLoop() {
   constexpr auto kExportPeriod = std::chrono::milliseconds(100);
   constexpr double kExportSliceS = 0.03;
   auto next_export = Clock::now();
+  // Freed memory back to the system this often. The threads allocate in arenas of their own,
+  // and the nodes' scans, the snapshots' buffers and the search tables come and go in sizes
+  // that leave free pages between live blocks: without a trim the resident size grows tens of
+  // MiB a minute while the heap in use stays flat (deploy/soak.sh).
+  constexpr auto kTrimPeriod = std::chrono::seconds(10);
+  auto next_trim = Clock::now() + kTrimPeriod;
   while (running_) {
     std::vector<SaveRequest> saves;
     {
@@ -69,6 +77,10 @@ void Server::gridLoop() {
     if (now >= next_map) {
       publishMap();
       next_map = Clock::now() + std::chrono::duration_cast<Clock::duration>(map_period);
+    }
+    if (now >= next_trim) {
+      malloc_trim(0);
+      next_trim = Clock::now() + kTrimPeriod;
     }
   }
 }

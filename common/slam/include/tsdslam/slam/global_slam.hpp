@@ -67,8 +67,10 @@ struct MapCorrection {
 };
 
 /// A scan integrated at T_grid_sensor is far enough from its robot's last node, at T_grid_node,
-/// to become a node itself (LoopClosureConfig::node_min_*).
-bool NodeStepWanted(const LoopClosureConfig& config, const Pose2& T_grid_node, const Pose2& T_grid_sensor);
+/// to become a node itself (LoopClosureConfig::node_min_*; covered_node_min_* when that node is
+/// covered).
+bool NodeStepWanted(const LoopClosureConfig& config, const Pose2& T_grid_node, const Pose2& T_grid_sensor,
+                    bool last_covered = false);
 
 class GlobalSlam {
  public:
@@ -126,6 +128,11 @@ class GlobalSlam {
   int nodeCount() const { return graph_.nodeCount(); }
   /// The robot's last node (-1: none) and its pose in the grid's frame.
   int lastNode(int robot) const { return robots_[static_cast<size_t>(robot)].last_node; }
+  /// The robot's last node is covered (LoopClosureConfig::covered_radius_m).
+  bool lastNodeCovered(int robot) const {
+    const int last = lastNode(robot);
+    return last >= 0 && nodes_[static_cast<size_t>(last)].covered;
+  }
   const Pose2& lastNodeGridPose(int robot) const { return robots_[static_cast<size_t>(robot)].T_grid_last_node; }
   int nodeRobot(int node) const { return nodes_[static_cast<size_t>(node)].robot; }
   double nodeStamp(int node) const { return nodes_[static_cast<size_t>(node)].stamp_s; }
