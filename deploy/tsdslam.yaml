@@ -173,6 +173,16 @@ loop_closure:
   node_min_travel_m: 0.2
   # ... or turned this much
   node_min_rotation_rad: 0.1
+  # a node this near an older node that keeps its scan (and ...) is covered: it lets its scan go (0: never)
+  covered_radius_m: 0
+  # ... turned less than this from it
+  covered_rotation_rad: 0.35
+  # ... once its robot has driven this far past it
+  release_after_travel_m: 6
+  # after a covered node the next comes this far from it ...
+  covered_node_min_travel_m: 0.5
+  # ... or turned this much
+  covered_node_min_rotation_rad: 0.25
   # the submap holds the candidate's neighbours within this much driving on each side
   submap_half_travel_m: 3
   # scans in a submap at most

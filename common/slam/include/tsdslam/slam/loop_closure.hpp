@@ -70,8 +70,8 @@ struct LoopClosureConfig {
   double release_after_travel_m = 6.0;
   /// While a robot's last node is covered, its next node comes only this far (or this much
   /// turned) from it: on mapped ground a node mostly carries the trajectory and a loop attempt.
-  double covered_node_min_travel_m = 1.0;
-  double covered_node_min_rotation_rad = 0.5;
+  double covered_node_min_travel_m = 0.5;
+  double covered_node_min_rotation_rad = 0.25;
   /// Submap: the candidate's neighbours within this much driving on each side.
   double submap_half_travel_m = 3.0;
   int submap_max_nodes = 21;
