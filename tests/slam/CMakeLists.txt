@@ -15,4 +15,5 @@ tsdslam_add_test(test_slam
     test_footprint_filter.cpp
     test_checked_config.cpp
     test_robot_tracker.cpp
+    test_global_slam_state.cpp
   LIBS tsdslam::slam tsdslam::sim tsdslam::io)

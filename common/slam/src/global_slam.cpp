@@ -591,3 +591,152 @@ bool GlobalSlam::gridDiffersFromGraph() const {
 }
 
 }  // namespace tsdslam::slam
+
+namespace tsdslam::slam {
+
+namespace {
+
+bool Finite(const Pose2& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.theta); }
+
+}  // namespace
+
+void GlobalSlam::State::gridFromGraph() {
+  for (Node& n : nodes) {
+    n.T_grid_mapped = n.T_map_node;
+    n.in_grid = !n.probe;
+  }
+  for (Robot& r : robots) {
+    if (r.last_node >= 0 && static_cast<size_t>(r.last_node) < nodes.size()) {
+      r.T_grid_last_node = nodes[static_cast<size_t>(r.last_node)].T_map_node;
+    }
+  }
+  T_map_grid = Pose2::Identity();
+  unapplied = false;
+}
+
+GlobalSlam::State GlobalSlam::exportState() const {
+  State state;
+  state.robots.reserve(robots_.size());
+  for (const Robot& r : robots_) {
+    state.robots.push_back({r.last_node, r.T_grid_last_node, r.travel_m, r.last_attempt_travel_m, r.last_closure_travel_m,
+                            r.failed_since_closure, r.last_rebuild_travel_m});
+  }
+  // A node's first link is to its robot's previous node (addNode), when it has one.
+  std::vector<uint8_t> robot_seen(robots_.size(), 0);
+  state.nodes.reserve(nodes_.size());
+  for (size_t k = 0; k < nodes_.size(); ++k) {
+    const Node& n = nodes_[k];
+    uint8_t& seen = robot_seen[static_cast<size_t>(n.robot)];
+    const double step_m = seen && !links_[k].empty() ? links_[k].front().second : 0.0;
+    seen = 1;
+    state.nodes.push_back({n.robot, n.travel_m, step_m, n.scan, n.excluded, n.probe, graph_.pose(static_cast<int>(k)),
+                           mapped_poses_[k], in_grid_[k] != 0});
+  }
+  state.edges = graph_.edges();
+  state.priors = graph_.priors();
+  state.loop_closures = loop_closures_;
+  state.stats = stats_;
+  state.T_map_grid = T_map_grid_;
+  state.unapplied = unapplied_;
+  state.refined_nodes = refined_nodes_;
+  return state;
+}
+
+std::string GlobalSlam::invalidState(const State& state) {
+  const size_t n = state.nodes.size();
+  auto node_ok = [&](int k) { return k >= 0 && static_cast<size_t>(k) < n; };
+  std::vector<int> last_of_robot(state.robots.size(), -1);
+  for (size_t k = 0; k < n; ++k) {
+    const State::Node& node = state.nodes[k];
+    const std::string which = "node " + std::to_string(k) + ": ";
+    if (node.robot < 0 || static_cast<size_t>(node.robot) >= state.robots.size()) return which + "robot out of range";
+    last_of_robot[static_cast<size_t>(node.robot)] = static_cast<int>(k);
+    const ScanGeometry& g = node.scan.geometry;
+    if (g.beam_count < 1 || static_cast<size_t>(g.beam_count) != node.scan.ranges_m.size()) {
+      return which + "ranges do not fit the scan geometry";
+    }
+    if (!std::isfinite(g.angle_min_rad) || !std::isfinite(g.angle_increment_rad) || !std::isfinite(g.range_min_m) ||
+        !std::isfinite(g.range_max_m) || !(g.range_min_m < g.range_max_m)) {
+      return which + "bad scan geometry";
+    }
+    if (!node.excluded.empty() && node.excluded.size() != node.scan.ranges_m.size()) return which + "excluded beams do not fit the scan";
+    if (!Finite(node.T_map_node) || !Finite(node.T_grid_mapped) || !std::isfinite(node.travel_m) ||
+        !std::isfinite(node.step_m) || !std::isfinite(node.scan.stamp_s) ||
+        (node.scan.T_odom_sensor && !Finite(*node.scan.T_odom_sensor))) {
+      return which + "value not finite";
+    }
+  }
+  for (size_t i = 0; i < state.robots.size(); ++i) {
+    const State::Robot& r = state.robots[i];
+    if (r.last_node != last_of_robot[i]) return "robot " + std::to_string(i) + ": last node is not its last";
+    if (!Finite(r.T_grid_last_node) || !std::isfinite(r.travel_m) || !std::isfinite(r.last_attempt_travel_m) ||
+        !std::isfinite(r.last_closure_travel_m) || !std::isfinite(r.last_rebuild_travel_m)) {
+      return "robot " + std::to_string(i) + ": value not finite";
+    }
+  }
+  for (const PoseGraphEdge& e : state.edges) {
+    if (!node_ok(e.from) || !node_ok(e.to)) return "edge between nodes out of range";
+    if (!Finite(e.T_from_to) || !e.information.allFinite() || !std::isfinite(e.robust_scale) || e.robust_scale < 0.0) {
+      return "edge value not finite";
+    }
+  }
+  for (const PoseGraph::Prior& p : state.priors) {
+    if (!node_ok(p.node)) return "prior on a node out of range";
+    if (!Finite(p.T_map_node) || !p.information.allFinite()) return "prior value not finite";
+  }
+  for (const LoopClosure& l : state.loop_closures) {
+    if (!node_ok(l.candidate) || !node_ok(l.node)) return "loop closure between nodes out of range";
+  }
+  if (state.refined_nodes < 0 || static_cast<size_t>(state.refined_nodes) > n) return "refined nodes out of range";
+  if (!Finite(state.T_map_grid)) return "grid frame not finite";
+  return {};
+}
+
+void GlobalSlam::importState(State state) {
+  if (!robots_.empty() || !nodes_.empty()) throw std::logic_error("GlobalSlam::importState: only on a new GlobalSlam");
+  if (const std::string why = invalidState(state); !why.empty()) throw std::invalid_argument("pose graph: " + why);
+  for (const State::Robot& r : state.robots) {
+    Robot robot;
+    robot.last_node = r.last_node;
+    robot.T_grid_last_node = r.T_grid_last_node;
+    robot.travel_m = r.travel_m;
+    robot.last_attempt_travel_m = r.last_attempt_travel_m;
+    robot.last_closure_travel_m = r.last_closure_travel_m;
+    robot.failed_since_closure = r.failed_since_closure;
+    robot.last_rebuild_travel_m = r.last_rebuild_travel_m;
+    robots_.push_back(robot);
+  }
+  // Clouds and match points as addNode makes them from the integrated scan (a localizer that
+  // smooths otherwise than integration matches restored nodes by the integration's smoothing).
+  const LocalizerConfig& loc = config_.localizer;
+  std::vector<int> previous(robots_.size(), -1);
+  for (size_t k = 0; k < state.nodes.size(); ++k) {
+    State::Node& n = state.nodes[k];
+    graph_.addNode(n.T_map_node);
+    mapped_poses_.push_back(n.T_grid_mapped);
+    in_grid_.push_back(n.in_grid ? 1 : 0);
+    links_.emplace_back();
+    int& prev = previous[static_cast<size_t>(n.robot)];
+    if (prev >= 0) {
+      links_[static_cast<size_t>(prev)].emplace_back(static_cast<int>(k), n.step_m);
+      links_[k].emplace_back(prev, n.step_m);
+    }
+    prev = static_cast<int>(k);
+    ScanCloud cloud = MakeScanCloud(n.scan, loc.match_max_range_m);
+    std::vector<Eigen::Vector2d> points = MatchPoints(n.scan, loc);
+    nodes_.push_back({n.robot, n.travel_m, std::move(n.scan), std::move(n.excluded), std::move(cloud), std::move(points), n.probe});
+  }
+  for (const PoseGraphEdge& e : state.edges) graph_.addEdge(e);
+  for (const PoseGraph::Prior& p : state.priors) graph_.addPrior(p.node, p.T_map_node, p.information);
+  for (const LoopClosure& l : state.loop_closures) {
+    links_[static_cast<size_t>(l.candidate)].emplace_back(l.node, 0.0);
+    links_[static_cast<size_t>(l.node)].emplace_back(l.candidate, 0.0);
+  }
+  loop_closures_ = std::move(state.loop_closures);
+  stats_ = state.stats;
+  T_map_grid_ = state.T_map_grid;
+  unapplied_ = state.unapplied;
+  refined_nodes_ = state.refined_nodes;
+}
+
+}  // namespace tsdslam::slam

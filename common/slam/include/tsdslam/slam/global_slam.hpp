@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <deque>
 #include <optional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -151,6 +152,55 @@ class GlobalSlam {
     bool retry;  // found by a node a closure moved far (loop_closure.retry_min_correction_m)
   };
   const std::vector<LoopClosure>& loopClosures() const { return loop_closures_; }
+
+  /// Everything the GlobalSlam holds but what it derives from it (the nodes' clouds and match
+  /// points, the driving between nodes through the graph): what a snapshot keeps so that a
+  /// restarted owner continues the same graph (exportState, importState). Frames as in the
+  /// GlobalSlam: T_map_* the graph's, T_grid_* the tracking grid's.
+  struct State {
+    struct Robot {
+      int last_node = -1;
+      Pose2 T_grid_last_node;
+      double travel_m = 0.0;
+      double last_attempt_travel_m = -1e9;
+      double last_closure_travel_m = 0.0;
+      int failed_since_closure = 0;
+      double last_rebuild_travel_m = 0.0;
+    };
+    struct Node {
+      int robot = 0;
+      double travel_m = 0.0;    // the robot's driving up to the node
+      double step_m = 0.0;      // of it: from the robot's previous node (0: its first)
+      LaserScan scan;           // as integration saw it (ranges smoothed)
+      std::vector<uint8_t> excluded;  // footprint filter's beams (empty: none)
+      bool probe = false;
+      Pose2 T_map_node;         // the graph's pose
+      Pose2 T_grid_mapped;      // where it lies in the grid
+      bool in_grid = true;
+    };
+    std::vector<Robot> robots;
+    std::vector<Node> nodes;
+    std::vector<PoseGraphEdge> edges;
+    std::vector<PoseGraph::Prior> priors;
+    std::vector<LoopClosure> loop_closures;
+    GlobalSlamStats stats;
+    Pose2 T_map_grid = Pose2::Identity();
+    bool unapplied = false;
+    int refined_nodes = 0;
+
+    /// The owner's grid holds every node but the probes at its graph pose (a grid rebuilt from
+    /// the graph, as buildGrid(true) makes it): the grid's frame becomes the graph's.
+    void gridFromGraph();
+  };
+  /// A copy of the state (the scans included).
+  State exportState() const;
+  /// Why the state cannot be imported (an index out of range, a scan whose ranges do not fit
+  /// its geometry, a pose not finite, ...); empty when it can.
+  static std::string invalidState(const State& state);
+  /// Takes a state over (robots, nodes, graph, loops, counters), recomputing what it derives from
+  /// the scans with this GlobalSlam's config; robots added afterwards get the next indices. Only
+  /// on a GlobalSlam without robots. Throws std::invalid_argument with invalidState's reason.
+  void importState(State state);
 
  private:
   struct Robot {

@@ -59,12 +59,15 @@ class PoseGraph {
   /// Chi2 of one edge at the current poses.
   double edgeChi2(const PoseGraphEdge& edge) const;
 
- private:
+  /// A prior (addPrior), as given.
   struct Prior {
-    int node;
+    int node = 0;
     Pose2 T_map_node;
-    Eigen::Matrix3d information;
+    Eigen::Matrix3d information = Eigen::Matrix3d::Identity();
   };
+  const std::vector<Prior>& priors() const { return priors_; }
+
+ private:
   std::vector<Pose2> poses_;
   std::vector<PoseGraphEdge> edges_;
   std::vector<Prior> priors_;
