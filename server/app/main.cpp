@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
   app.add_option("--robot", robots, "add a robot NAME or NAME:x,y,theta (repeatable)");
   app.add_option("--duration", duration_s, "stop after this many seconds (0: run until a signal)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
-  app.add_option("--resume", resume_dir, "restore the snapshot in DIR (map, robots, trajectories) before starting")
+  app.add_option("--resume", resume_dir, "restore the snapshot in DIR (map, pose graph, robots, trajectories) before starting")
       ->check(CLI::ExistingDirectory);
   app.add_flag("--ros2", ros2, "run the ROS 2 bridge (sets server.ros2.enabled)");
   app.add_option("--resume-if-present", resume_if_present_dir,

@@ -9,6 +9,7 @@ add_library(tsdslam_server
   src/server_input.cpp
   src/server_outputs.cpp
   src/server_runs.cpp
+  src/server_snapshot.cpp
   src/scan_admission.cpp
   src/server_config.cpp
   src/snapshot.cpp

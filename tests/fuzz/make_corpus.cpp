@@ -1,5 +1,7 @@
 // Seeds the fuzz corpora from real scans: every 25th scan of a CARMEN log, encoded as the
-// range-codec target and the wire-scan target read their input.
+// range-codec target and the wire-scan target read their input, and snapshots (a pose graph of
+// a few of those scans; a grid of one partition), whole and without their trailer (which the
+// snapshot target appends).
 // Usage: make_corpus LOG.clf OUT_DIR
 #include <cstdio>
 #include <cstring>
@@ -9,6 +11,56 @@
 
 #include "tsdslam/io/carmen_log.hpp"
 #include "tsdslam/io/range_codec.hpp"
+#include "tsdslam/server/snapshot.hpp"
+#include "tsdslam/slam/global_slam.hpp"
+#include "tsdslam/slam/scan.hpp"
+
+namespace {
+
+// A snapshot whole, and without its trailer (size and CRC: 12 bytes).
+void WriteSnapshotSeeds(const std::string& dir, const std::string& name, const tsdslam::server::Snapshot& s) {
+  const std::vector<uint8_t> bytes = tsdslam::server::SerializeSnapshot(s);
+  std::ofstream whole(dir + "/" + name + "-whole", std::ios::binary);
+  whole.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  std::ofstream body(dir + "/" + name, std::ios::binary);
+  body.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size() - 12));
+}
+
+void WriteSnapshotCorpus(const tsdslam::io::CarmenLog& log, const std::string& dir) {
+  namespace slam = tsdslam::slam;
+  std::filesystem::create_directories(dir);
+  const slam::SlamConfig config;
+  slam::GlobalSlam global(config);
+  global.addRobot();
+  global.addRobot();
+  tsdslam::server::Snapshot s;
+  s.robots.resize(2);
+  s.robots[0].name = "r1";
+  s.robots[1].name = "r2";
+  for (size_t i = 0; i < 6 && i * 25 < log.scans.size(); ++i) {
+    const slam::LaserScan& scan = log.scans[i * 25];
+    const int robot = static_cast<int>(i % 2);
+    const slam::Pose2 pose = scan.T_odom_sensor.value_or(slam::Pose2{});
+    const slam::LaserScan integrated = slam::SmoothedScan(scan, config.integration.smoothing_half_window_beams,
+                                                          config.integration.smoothing_max_residual_m);
+    const int node = global.addNode(robot, scan, integrated, nullptr, pose, nullptr, false);
+    tsdslam::server::RobotSnapshotState& r = s.robots[static_cast<size_t>(robot)];
+    r.T_map_sensor = pose;
+    r.T_odom_sensor_last = scan.T_odom_sensor;
+    r.trajectory.push_back({scan.stamp_s, pose});
+    r.anchors.push_back({node, slam::Pose2{}});
+  }
+  s.graph = global.exportState();
+  s.graph_robots = {"r1", "r2"};
+  WriteSnapshotSeeds(dir, "graph", s);
+  tsdslam::server::Snapshot grid;
+  grid.partition_cells = 4;
+  grid.partitions.push_back({-1, 2, std::vector<float>(16, 0.05f), std::vector<float>(16, 1.0f)});
+  grid.robots = s.robots;
+  WriteSnapshotSeeds(dir, "grid", grid);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   if (argc != 3) {
@@ -57,6 +109,7 @@ int main(int argc, char** argv) {
     }
     ++written;
   }
-  std::printf("%d seeds per target in %s\n", written, out.c_str());
+  WriteSnapshotCorpus(log, out + "/snapshot");
+  std::printf("%d seeds per scan target, 4 snapshots, in %s\n", written, out.c_str());
   return 0;
 }

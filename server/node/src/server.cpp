@@ -109,8 +109,8 @@ void Server::start() {
     rc.footprint_half_size_m = rs.footprint_half_size_m;
     rc.slam_enabled = rs.slam_enabled;
     Robot* robot = addRobot(rc, false);
+    restoreTrajectory(robot, rs);
     std::lock_guard<std::mutex> lock(robot->mutex);
-    for (const io::StampedPose& p : rs.trajectory) robot->trajectory.push_back({p.stamp_s, p.pose, -1, slam::Pose2::Identity()});
     robot->resume_odom = rs.T_odom_sensor_last;
     robot->last_scan_odom = rs.T_odom_sensor_last;
   }
@@ -161,9 +161,13 @@ Server::Robot* Server::addRobot(const RobotConfig& config, bool from_announce) {
   int index = 0;
   {
     std::lock_guard<std::mutex> lock(global_mutex_);
-    index = global_.addRobot();
-    node_of_item_.emplace_back();
-    robot_names_.push_back(config.name);
+    if (const std::optional<int> restored = takeRestoredGraphIndex(config.name)) {
+      index = *restored;
+    } else {
+      index = global_.addRobot();
+      node_of_item_.emplace_back();
+      robot_names_.push_back(config.name);
+    }
   }
   AdmissionConfig admission;
   admission.max_stamp_jump_s = config_.max_stamp_jump_s;

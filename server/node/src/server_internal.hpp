@@ -1,7 +1,7 @@
 #pragma once
 // The server's private parts, shared by its .cpp files (server.cpp: receiving, tracking and
 // mapping; server_global.cpp: the global SLAM thread; server_outputs.cpp: the grid thread, map
-// export, status, files and snapshots).
+// export, status, files and snapshots; server_snapshot.cpp: the pose graph in snapshots).
 
 #include <chrono>
 #include <map>
@@ -114,6 +114,11 @@ struct Server::NodeItem {
   slam::LocalizeResult localize;
   int failed = 0;
 };
+
+// The graph node of a robot's item (-1: none), from the nodes its items became.
+inline int NodeOfItem(const std::vector<int>& nodes_of_items, int64_t item) {
+  return item >= 0 && static_cast<size_t>(item) < nodes_of_items.size() ? nodes_of_items[static_cast<size_t>(item)] : -1;
+}
 
 struct Server::Robot {
   Robot(const RobotConfig& c, int i, const AdmissionConfig& admission_config) : config(c), index(i), admission(admission_config) {}

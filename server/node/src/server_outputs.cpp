@@ -167,9 +167,7 @@ io::Trajectory Server::correctedTrajectory(const Robot& robot) const {
   out.reserve(robot.trajectory.size());
   const std::vector<int>& nodes = node_of_item_[static_cast<size_t>(robot.index)];
   for (const Robot::Answered& a : robot.trajectory) {
-    const int node = a.anchor_item >= 0 && static_cast<size_t>(a.anchor_item) < nodes.size()
-                         ? nodes[static_cast<size_t>(a.anchor_item)]
-                         : -1;
+    const int node = NodeOfItem(nodes, a.anchor_item);
     out.push_back({a.stamp_s, node >= 0 ? global_.graph().pose(node) * a.T_anchor_sensor : a.T_map_sensor});
   }
   return out;
@@ -293,46 +291,54 @@ std::vector<std::string> Server::saveOutputs(const std::string& directory) {
 
 void Server::restore(const Snapshot& snapshot) {
   if (running_) throw std::logic_error("restore() must come before start()");
-  slam::TsdGrid grid(config_.slam.grid), published(config_.slam.grid);
-  RestoreGrid(snapshot, &grid);
-  RestoreGrid(snapshot, &published);
   for (const RobotSnapshotState& r : snapshot.robots) {
     if (auto why = dds::ValidateRobotName(r.name); !why.empty()) throw std::runtime_error("snapshot: " + why);
   }
-  {
-    std::unique_lock<WriterPreferringSharedMutex> lock(grid_mutex_);
-    grid_ = std::move(grid);
-  }
-  {
-    std::lock_guard<std::mutex> lock(export_mutex_);
-    export_grid_ = std::move(published);
+  if (!restoreGraph(snapshot)) {
+    slam::TsdGrid grid(config_.slam.grid), published(config_.slam.grid);
+    RestoreGrid(snapshot, &grid);
+    RestoreGrid(snapshot, &published);
+    {
+      std::unique_lock<WriterPreferringSharedMutex> lock(grid_mutex_);
+      grid_ = std::move(grid);
+    }
+    {
+      std::lock_guard<std::mutex> lock(export_mutex_);
+      export_grid_ = std::move(published);
+    }
   }
   restored_robots_ = snapshot.robots;
   // The map exists already: every robot localizes in it before it integrates.
   if (!grid_.empty()) map_seed_time_ns_ = 1;
-  spdlog::info("restored a snapshot: {} partitions, {} robots", snapshot.partitions.size(), snapshot.robots.size());
+  spdlog::info("restored a snapshot: {} robots, {}", snapshot.robots.size(),
+               snapshot.graph ? "the map from the pose graph" : std::to_string(snapshot.partitions.size()) + " partitions");
 }
 
 std::string Server::writeSnapshot() {
   std::lock_guard<std::mutex> writer(snapshot_mutex_);
   Snapshot snapshot;
-  {
+  // With loop closure the graph holds the map (its nodes' scans), without it the grid does.
+  snapshot.cell_size_m = config_.slam.grid.cell_size_m;
+  snapshot.partition_cells = config_.slam.grid.partition_cells;
+  if (!config_.slam.loop_closure.enabled) {
     std::lock_guard<std::mutex> lock(export_mutex_);
     CopyGrid(export_grid_, &snapshot);
   }
   {
     std::lock_guard<std::mutex> global_lock(global_mutex_);
+    snapshotGraph(&snapshot);
     std::lock_guard<std::mutex> lock(robots_mutex_);
     for (const auto& r : robots_) {
       std::lock_guard<std::mutex> robot_lock(r->mutex);
       snapshot.robots.push_back({r->config.name, r->T_map_sensor, r->config.footprint_half_size_m, r->slam_enabled,
-                                 r->last_scan_odom, correctedTrajectory(*r)});
+                                 r->last_scan_odom, correctedTrajectory(*r), trajectoryAnchors(*r)});
     }
   }
   const std::string dir = config_.snapshot_dir.empty() ? config_.output_dir : config_.snapshot_dir;
   const auto t0 = Clock::now();
   const size_t bytes = WriteSnapshot(dir, snapshot);
-  spdlog::debug("snapshot: {:.1f} MiB in {:.0f} ms", bytes / 1048576.0, SecondsSince(t0) * 1e3);
+  spdlog::debug("snapshot: {:.1f} MiB in {:.0f} ms ({} graph nodes)", bytes / 1048576.0, SecondsSince(t0) * 1e3,
+                snapshot.graph ? snapshot.graph->nodes.size() : 0);
   return dir + "/" + kSnapshotFileName;
 }
 

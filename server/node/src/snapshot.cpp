@@ -15,12 +15,15 @@ namespace tsdslam::server {
 namespace {
 
 constexpr char kMagic[8] = {'T', 'S', 'D', 'S', 'N', 'A', 'P', '1'};
-constexpr uint32_t kVersion = 1;
+// Version 2 added the trajectory anchors and the pose graph; version 1 files still load.
+constexpr uint32_t kVersion = 2;
 constexpr uint32_t kMaxCount = 50'000'000;
 // Limits a corrupt file could exceed: no robot name comes near them (names are at most 31
 // characters, and a server serves a few robots, not thousands).
 constexpr uint32_t kMaxStringBytes = 1024;
 constexpr uint32_t kMaxRobots = 10000;
+// Beams of one scan (the wire's bound is lower).
+constexpr uint32_t kMaxBeams = 1u << 16;
 
 class Writer {
  public:
@@ -32,6 +35,14 @@ class Writer {
   void putString(const std::string& s) {
     put(static_cast<uint32_t>(s.size()));
     bytes.insert(bytes.end(), s.begin(), s.end());
+  }
+  void putPose(const slam::Pose2& p) {
+    put(p.x);
+    put(p.y);
+    put(p.theta);
+  }
+  void putMatrix(const Eigen::Matrix3d& m) {
+    for (int k = 0; k < 9; ++k) put(m(k / 3, k % 3));
   }
   void putFloats(const std::vector<float>& v) {
     const auto* p = reinterpret_cast<const uint8_t*>(v.data());
@@ -65,6 +76,30 @@ class Reader {
     std::memcpy(out->data(), data_ + pos_, count * sizeof(float));
     pos_ += count * sizeof(float);
   }
+  void getBytes(size_t count, std::vector<uint8_t>* out) {
+    need(count);
+    out->assign(data_ + pos_, data_ + pos_ + count);
+    pos_ += count;
+  }
+  /// A count of elements of at least min_bytes each, refused when the bytes left cannot hold
+  /// them or it exceeds limit (nothing is allocated for a count a corrupt file made up).
+  uint32_t getCount(size_t min_bytes, uint32_t limit, const char* what) {
+    const uint32_t n = get<uint32_t>();
+    if (n > limit || n > (size_ - pos_) / min_bytes) throw std::runtime_error(std::string("snapshot: bad ") + what + " count");
+    return n;
+  }
+  slam::Pose2 getPose() {
+    slam::Pose2 p;
+    p.x = get<double>();
+    p.y = get<double>();
+    p.theta = get<double>();
+    return p;
+  }
+  Eigen::Matrix3d getMatrix() {
+    Eigen::Matrix3d m;
+    for (int k = 0; k < 9; ++k) m(k / 3, k % 3) = get<double>();
+    return m;
+  }
   bool atEnd() const { return pos_ == size_; }
 
  private:
@@ -85,6 +120,158 @@ uint32_t Crc32(const uint8_t* data, size_t size) {
     size -= chunk;
   }
   return static_cast<uint32_t>(crc);
+}
+
+// The pose graph (GlobalSlam::State), after the robots.
+void PutGraph(Writer& w, const slam::GlobalSlam::State& g, const std::vector<std::string>& names) {
+  w.put(static_cast<uint32_t>(g.robots.size()));
+  for (size_t i = 0; i < g.robots.size(); ++i) {
+    const slam::GlobalSlam::State::Robot& r = g.robots[i];
+    w.putString(i < names.size() ? names[i] : std::string());
+    w.put(static_cast<int32_t>(r.last_node));
+    w.putPose(r.T_grid_last_node);
+    w.put(r.travel_m);
+    w.put(r.last_attempt_travel_m);
+    w.put(r.last_closure_travel_m);
+    w.put(static_cast<int32_t>(r.failed_since_closure));
+    w.put(r.last_rebuild_travel_m);
+  }
+  w.put(static_cast<uint32_t>(g.nodes.size()));
+  for (const slam::GlobalSlam::State::Node& n : g.nodes) {
+    w.put(static_cast<int32_t>(n.robot));
+    w.put(n.travel_m);
+    w.put(n.step_m);
+    w.put(static_cast<uint8_t>(n.probe));
+    w.put(static_cast<uint8_t>(n.in_grid));
+    w.putPose(n.T_map_node);
+    w.putPose(n.T_grid_mapped);
+    const slam::LaserScan& scan = n.scan;
+    w.put(scan.stamp_s);
+    w.put(scan.geometry.angle_min_rad);
+    w.put(scan.geometry.angle_increment_rad);
+    w.put(static_cast<int32_t>(scan.geometry.beam_count));
+    w.put(scan.geometry.range_min_m);
+    w.put(scan.geometry.range_max_m);
+    w.put(static_cast<uint8_t>(scan.T_odom_sensor.has_value()));
+    w.putPose(scan.T_odom_sensor.value_or(slam::Pose2{}));
+    w.put(static_cast<uint32_t>(scan.ranges_m.size()));
+    w.putFloats(scan.ranges_m);
+    // No beam left out is as good as none listed.
+    const bool any_excluded = std::any_of(n.excluded.begin(), n.excluded.end(), [](uint8_t e) { return e != 0; });
+    w.put(static_cast<uint32_t>(any_excluded ? n.excluded.size() : 0));
+    if (any_excluded) w.bytes.insert(w.bytes.end(), n.excluded.begin(), n.excluded.end());
+  }
+  w.put(static_cast<uint32_t>(g.edges.size()));
+  for (const slam::PoseGraphEdge& e : g.edges) {
+    w.put(static_cast<int32_t>(e.from));
+    w.put(static_cast<int32_t>(e.to));
+    w.putPose(e.T_from_to);
+    w.putMatrix(e.information);
+    w.put(e.robust_scale);
+  }
+  w.put(static_cast<uint32_t>(g.priors.size()));
+  for (const slam::PoseGraph::Prior& p : g.priors) {
+    w.put(static_cast<int32_t>(p.node));
+    w.putPose(p.T_map_node);
+    w.putMatrix(p.information);
+  }
+  w.put(static_cast<uint32_t>(g.loop_closures.size()));
+  for (const slam::GlobalSlam::LoopClosure& l : g.loop_closures) {
+    w.put(static_cast<int32_t>(l.candidate));
+    w.put(static_cast<int32_t>(l.node));
+    w.put(l.candidate_stamp_s);
+    w.put(l.node_stamp_s);
+    w.putPose(l.T_candidate_node);
+    w.put(static_cast<uint8_t>(l.retry));
+  }
+  const slam::GlobalSlamStats& st = g.stats;
+  for (int v : {st.nodes, st.probe_nodes, st.loop_attempts, st.loops_closed, st.loops_between_robots, st.loop_retries,
+                st.map_rebuilds, st.corrections}) {
+    w.put(static_cast<int32_t>(v));
+  }
+  w.put(st.loop_closure_s);
+  w.put(st.rebuild_s);
+  w.putPose(g.T_map_grid);
+  w.put(static_cast<uint8_t>(g.unapplied));
+  w.put(static_cast<int32_t>(g.refined_nodes));
+}
+
+// The structure only: GlobalSlam::invalidState judges whether the indices fit together.
+void GetGraph(Reader& r, slam::GlobalSlam::State* g, std::vector<std::string>* names) {
+  const uint32_t robots = r.getCount(4 + 4 + 4 + 7 * 8, kMaxRobots, "graph robot");
+  g->robots.resize(robots);
+  names->resize(robots);
+  for (uint32_t i = 0; i < robots; ++i) {
+    slam::GlobalSlam::State::Robot& rs = g->robots[i];
+    (*names)[i] = r.getString();
+    rs.last_node = r.get<int32_t>();
+    rs.T_grid_last_node = r.getPose();
+    rs.travel_m = r.get<double>();
+    rs.last_attempt_travel_m = r.get<double>();
+    rs.last_closure_travel_m = r.get<double>();
+    rs.failed_since_closure = r.get<int32_t>();
+    rs.last_rebuild_travel_m = r.get<double>();
+  }
+  constexpr size_t kNodeMinBytes = 4 + 2 * 8 + 2 + 6 * 8 + 8 + 2 * 8 + 4 + 2 * 8 + 1 + 3 * 8 + 4 + 4;
+  const uint32_t nodes = r.getCount(kNodeMinBytes, kMaxCount, "graph node");
+  g->nodes.resize(nodes);
+  for (slam::GlobalSlam::State::Node& n : g->nodes) {
+    n.robot = r.get<int32_t>();
+    n.travel_m = r.get<double>();
+    n.step_m = r.get<double>();
+    n.probe = r.get<uint8_t>() != 0;
+    n.in_grid = r.get<uint8_t>() != 0;
+    n.T_map_node = r.getPose();
+    n.T_grid_mapped = r.getPose();
+    slam::LaserScan& scan = n.scan;
+    scan.stamp_s = r.get<double>();
+    scan.geometry.angle_min_rad = r.get<double>();
+    scan.geometry.angle_increment_rad = r.get<double>();
+    scan.geometry.beam_count = r.get<int32_t>();
+    scan.geometry.range_min_m = r.get<double>();
+    scan.geometry.range_max_m = r.get<double>();
+    const bool has_odom = r.get<uint8_t>() != 0;
+    const slam::Pose2 odom = r.getPose();
+    if (has_odom) scan.T_odom_sensor = odom;
+    r.getFloats(r.getCount(sizeof(float), kMaxBeams, "range"), &scan.ranges_m);
+    r.getBytes(r.getCount(1, kMaxBeams, "excluded beam"), &n.excluded);
+  }
+  const uint32_t edges = r.getCount(2 * 4 + 3 * 8 + 9 * 8 + 8, kMaxCount, "graph edge");
+  g->edges.resize(edges);
+  for (slam::PoseGraphEdge& e : g->edges) {
+    e.from = r.get<int32_t>();
+    e.to = r.get<int32_t>();
+    e.T_from_to = r.getPose();
+    e.information = r.getMatrix();
+    e.robust_scale = r.get<double>();
+  }
+  const uint32_t priors = r.getCount(4 + 3 * 8 + 9 * 8, kMaxCount, "graph prior");
+  g->priors.resize(priors);
+  for (slam::PoseGraph::Prior& p : g->priors) {
+    p.node = r.get<int32_t>();
+    p.T_map_node = r.getPose();
+    p.information = r.getMatrix();
+  }
+  const uint32_t loops = r.getCount(2 * 4 + 2 * 8 + 3 * 8 + 1, kMaxCount, "loop closure");
+  g->loop_closures.resize(loops);
+  for (slam::GlobalSlam::LoopClosure& l : g->loop_closures) {
+    l.candidate = r.get<int32_t>();
+    l.node = r.get<int32_t>();
+    l.candidate_stamp_s = r.get<double>();
+    l.node_stamp_s = r.get<double>();
+    l.T_candidate_node = r.getPose();
+    l.retry = r.get<uint8_t>() != 0;
+  }
+  slam::GlobalSlamStats& st = g->stats;
+  for (int* v : {&st.nodes, &st.probe_nodes, &st.loop_attempts, &st.loops_closed, &st.loops_between_robots,
+                 &st.loop_retries, &st.map_rebuilds, &st.corrections}) {
+    *v = r.get<int32_t>();
+  }
+  st.loop_closure_s = r.get<double>();
+  st.rebuild_s = r.get<double>();
+  g->T_map_grid = r.getPose();
+  g->unapplied = r.get<uint8_t>() != 0;
+  g->refined_nodes = r.get<int32_t>();
 }
 
 }  // namespace
@@ -132,24 +319,25 @@ std::vector<uint8_t> SerializeSnapshot(const Snapshot& s) {
   w.put(static_cast<uint32_t>(s.robots.size()));
   for (const RobotSnapshotState& r : s.robots) {
     w.putString(r.name);
-    w.put(r.T_map_sensor.x);
-    w.put(r.T_map_sensor.y);
-    w.put(r.T_map_sensor.theta);
+    w.putPose(r.T_map_sensor);
     w.put(r.footprint_half_size_m);
     w.put(static_cast<uint8_t>(r.slam_enabled));
     w.put(static_cast<uint8_t>(r.T_odom_sensor_last.has_value()));
-    const slam::Pose2 odom = r.T_odom_sensor_last.value_or(slam::Pose2{});
-    w.put(odom.x);
-    w.put(odom.y);
-    w.put(odom.theta);
+    w.putPose(r.T_odom_sensor_last.value_or(slam::Pose2{}));
     w.put(static_cast<uint32_t>(r.trajectory.size()));
     for (const auto& p : r.trajectory) {
       w.put(p.stamp_s);
-      w.put(p.pose.x);
-      w.put(p.pose.y);
-      w.put(p.pose.theta);
+      w.putPose(p.pose);
+    }
+    const bool anchored = r.anchors.size() == r.trajectory.size();
+    w.put(static_cast<uint32_t>(anchored ? r.anchors.size() : 0));
+    for (size_t k = 0; anchored && k < r.anchors.size(); ++k) {
+      w.put(static_cast<int32_t>(r.anchors[k].node));
+      w.putPose(r.anchors[k].T_node_sensor);
     }
   }
+  w.put(static_cast<uint8_t>(s.graph.has_value()));
+  if (s.graph) PutGraph(w, *s.graph, s.graph_robots);
   w.put(static_cast<uint64_t>(w.bytes.size() + sizeof(uint64_t) + sizeof(uint32_t)));  // total size
   w.put(Crc32(w.bytes.data(), w.bytes.size()));
   return std::move(w.bytes);
@@ -172,7 +360,7 @@ Snapshot ParseSnapshot(const uint8_t* data, size_t size) {
   if (Crc32(data, size - sizeof(uint32_t)) != crc) throw std::runtime_error("snapshot: checksum mismatch (corrupt)");
   Reader r(data + sizeof(kMagic), size - sizeof(kMagic) - kTrailer);
   const uint32_t version = r.get<uint32_t>();
-  if (version != kVersion) throw std::runtime_error("snapshot: version " + std::to_string(version) + " not supported");
+  if (version < 1 || version > kVersion) throw std::runtime_error("snapshot: version " + std::to_string(version) + " not supported");
   Snapshot s;
   s.cell_size_m = r.get<double>();
   s.partition_cells = r.get<int32_t>();
@@ -180,8 +368,7 @@ Snapshot ParseSnapshot(const uint8_t* data, size_t size) {
     throw std::runtime_error("snapshot: bad grid geometry");
   }
   const size_t n = static_cast<size_t>(s.partition_cells) * s.partition_cells;
-  const uint32_t partitions = r.get<uint32_t>();
-  if (partitions > kMaxCount) throw std::runtime_error("snapshot: bad partition count");
+  const uint32_t partitions = r.getCount(2 * 4 + 2 * n * sizeof(float), kMaxCount, "partition");
   s.partitions.resize(partitions);
   for (PartitionData& p : s.partitions) {
     p.px = r.get<int32_t>();
@@ -189,31 +376,33 @@ Snapshot ParseSnapshot(const uint8_t* data, size_t size) {
     r.getFloats(n, &p.tsd_m);
     r.getFloats(n, &p.weight);
   }
-  const uint32_t robots = r.get<uint32_t>();
-  if (robots > kMaxRobots) throw std::runtime_error("snapshot: bad robot count");
+  const uint32_t robots = r.getCount(4 + 3 * 8 + 8 + 2 + 3 * 8 + 4, kMaxRobots, "robot");
   s.robots.resize(robots);
   for (RobotSnapshotState& rs : s.robots) {
     rs.name = r.getString();
-    rs.T_map_sensor.x = r.get<double>();
-    rs.T_map_sensor.y = r.get<double>();
-    rs.T_map_sensor.theta = r.get<double>();
+    rs.T_map_sensor = r.getPose();
     rs.footprint_half_size_m = r.get<double>();
     rs.slam_enabled = r.get<uint8_t>() != 0;
     const bool has_odom = r.get<uint8_t>() != 0;
-    slam::Pose2 odom;
-    odom.x = r.get<double>();
-    odom.y = r.get<double>();
-    odom.theta = r.get<double>();
+    const slam::Pose2 odom = r.getPose();
     if (has_odom) rs.T_odom_sensor_last = odom;
-    const uint32_t count = r.get<uint32_t>();
-    if (count > kMaxCount) throw std::runtime_error("snapshot: bad trajectory length");
-    rs.trajectory.resize(count);
+    rs.trajectory.resize(r.getCount(4 * 8, kMaxCount, "trajectory pose"));
     for (auto& p : rs.trajectory) {
       p.stamp_s = r.get<double>();
-      p.pose.x = r.get<double>();
-      p.pose.y = r.get<double>();
-      p.pose.theta = r.get<double>();
+      p.pose = r.getPose();
     }
+    if (version < 2) continue;
+    const uint32_t anchors = r.getCount(4 + 3 * 8, kMaxCount, "trajectory anchor");
+    if (anchors != 0 && anchors != rs.trajectory.size()) throw std::runtime_error("snapshot: trajectory anchors do not fit");
+    rs.anchors.resize(anchors);
+    for (RobotSnapshotState::Anchor& a : rs.anchors) {
+      a.node = r.get<int32_t>();
+      a.T_node_sensor = r.getPose();
+    }
+  }
+  if (version >= 2 && r.get<uint8_t>() != 0) {
+    s.graph.emplace();
+    GetGraph(r, &*s.graph, &s.graph_robots);
   }
   if (!r.atEnd()) throw std::runtime_error("snapshot: trailing content");
   return s;

@@ -230,6 +230,15 @@ class Server {
   void checkSilentRobots();
   std::vector<slam::RobotFootprint> otherFootprints(const Robot* self, const slam::Pose2& T_grid_map) const;
   io::Trajectory correctedTrajectory(const Robot& robot) const;  // global_mutex_ and robot->mutex held
+  // The pose graph in snapshots (server_snapshot.cpp).
+  void snapshotGraph(Snapshot* snapshot) const;  // global_mutex_ held
+  std::vector<RobotSnapshotState::Anchor> trajectoryAnchors(const Robot& robot) const;  // global_mutex_ and robot->mutex held
+  /// Before start(): the snapshot's graph and the maps rebuilt from it; false when it has none.
+  bool restoreGraph(const Snapshot& snapshot);
+  /// A restored graph's index of the robot, once (global_mutex_ held); none: a new robot.
+  std::optional<int> takeRestoredGraphIndex(const std::string& name);
+  /// A restored robot's trajectory, following its graph nodes, and its items so far.
+  void restoreTrajectory(Robot* robot, const RobotSnapshotState& state);
 
   ServerConfig config_;
   int pose_batch_ = 1;
@@ -276,6 +285,7 @@ class Server {
   std::vector<std::vector<int>> node_of_item_;  // per robot index: the node each forwarded scan became (-1: none)
   std::deque<LoopClosureEvent> recent_loops_;
   std::vector<std::string> robot_names_;  // by robot index
+  std::vector<std::string> restored_graph_robots_;  // of a restored graph, not added yet
   std::atomic<uint32_t> nodes_count_{0};
   std::atomic<uint32_t> loops_closed_{0};
   std::atomic<uint32_t> loops_between_robots_{0};

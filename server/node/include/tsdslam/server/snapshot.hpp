@@ -1,9 +1,12 @@
 #pragma once
-// Server snapshots: the TSD grid's partitions, each robot's state and trajectory, in one binary
-// file written atomically (io::WriteFileAtomically: temporary file, fsync, rename) and closed by a
-// CRC-32 of everything before it. Reading checks size, magic, version and checksum before it
-// parses anything, and parses into a fresh value: a truncated or corrupt file is refused with a
-// clear message and never half-loaded.
+// Server snapshots: each robot's state and trajectory, and either the global SLAM's pose graph
+// (loop closure on: every node with its scan, the edges, loops and counters; the map is rebuilt
+// from the nodes at their graph poses) or the TSD grid's partitions (loop closure off), in one
+// binary file written atomically (io::WriteFileAtomically: temporary file, fsync, rename) and
+// closed by a CRC-32 of everything before it. Reading checks size, magic, version and checksum
+// before it parses anything, bounds every count by the bytes left, and parses into a fresh value:
+// a truncated or corrupt file is refused with a clear message and never half-loaded. Version 1
+// files (no graph, no trajectory anchors) still load.
 
 #include <cstdint>
 #include <optional>
@@ -11,6 +14,7 @@
 #include <vector>
 
 #include "tsdslam/io/trajectory_io.hpp"
+#include "tsdslam/slam/global_slam.hpp"
 #include "tsdslam/slam/pose2.hpp"
 #include "tsdslam/slam/tsd_grid.hpp"
 
@@ -25,6 +29,13 @@ struct RobotSnapshotState {
   /// downtime (the robot moved on while the server was away).
   std::optional<slam::Pose2> T_odom_sensor_last;
   io::Trajectory trajectory;
+  /// Per trajectory pose, the graph node it follows (-1: none) and its pose in that node's
+  /// frame, so that corrections after a restore move the restored trajectory too (empty: none).
+  struct Anchor {
+    int node = -1;
+    slam::Pose2 T_node_sensor;
+  };
+  std::vector<Anchor> anchors;
 };
 
 struct PartitionData {
@@ -37,6 +48,10 @@ struct Snapshot {
   int partition_cells = 32;
   std::vector<PartitionData> partitions;
   std::vector<RobotSnapshotState> robots;
+  /// The global SLAM's state and the name of each of its robots (by the graph's robot index);
+  /// absent without loop closure and in version 1 files.
+  std::optional<slam::GlobalSlam::State> graph;
+  std::vector<std::string> graph_robots;
 };
 
 /// The file name inside a snapshot directory.
