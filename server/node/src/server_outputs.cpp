@@ -1,5 +1,7 @@
 // What the server puts out: the grid thread (map tiles, status, periodic snapshots, save
 // requests), the map in the map's frame, stats with corrected trajectories, files, snapshots.
+#include <malloc.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <shared_mutex>
@@ -24,6 +26,12 @@ void Server::gridLoop() {
   constexpr auto kExportPeriod = std::chrono::milliseconds(100);
   constexpr double kExportSliceS = 0.03;
   auto next_export = Clock::now();
+  // Freed memory back to the system this often. The threads allocate in arenas of their own,
+  // and the nodes' scans, the snapshots' buffers and the search tables come and go in sizes
+  // that leave free pages between live blocks: without a trim the resident size grows tens of
+  // MiB a minute while the heap in use stays flat (deploy/soak.sh).
+  constexpr auto kTrimPeriod = std::chrono::seconds(10);
+  auto next_trim = Clock::now() + kTrimPeriod;
   while (running_) {
     std::vector<SaveRequest> saves;
     {
@@ -69,6 +77,10 @@ void Server::gridLoop() {
     if (now >= next_map) {
       publishMap();
       next_map = Clock::now() + std::chrono::duration_cast<Clock::duration>(map_period);
+    }
+    if (now >= next_trim) {
+      malloc_trim(0);
+      next_trim = Clock::now() + kTrimPeriod;
     }
   }
 }
@@ -195,6 +207,7 @@ ServerStats Server::stats(bool with_trajectories) const {
   s.map_tiles_published = tiles_published_;
   s.map_version = map_version_;
   s.nodes = nodes_count_;
+  s.nodes_released = nodes_released_;
   s.loops_closed = loops_closed_;
   s.loops_between_robots = loops_between_robots_;
   s.corrections = corrections_published_;
@@ -228,7 +241,7 @@ void Server::updateExport(double budget_s, bool finish) {
     export_todo_.clear();
     for (int k = 0; k < global_.nodeCount(); ++k) {
       const slam::GlobalSlam::NodeScan n = global_.nodeScan(k);
-      if (!n.probe) export_todo_.emplace_back(n, global_.graph().pose(k));
+      if (!n.probe && n.scan) export_todo_.emplace_back(n, global_.graph().pose(k));
     }
     export_snapshot_nodes_ = global_.nodeCount();
     export_cursor_ = 0;
@@ -237,7 +250,7 @@ void Server::updateExport(double budget_s, bool finish) {
   if (!export_next_) return;
   while (export_cursor_ < export_todo_.size() && (finish || SecondsSince(start) < budget_s)) {
     const auto& [n, T_map_node] = export_todo_[export_cursor_++];
-    slam::Integrate(*export_next_, *n.scan, T_map_node, unsmoothed_integration_, n.excluded->empty() ? nullptr : n.excluded);
+    slam::Integrate(*export_next_, *n.scan, T_map_node, unsmoothed_integration_, n.excluded->empty() ? nullptr : n.excluded.get());
   }
   if (export_cursor_ < export_todo_.size()) return;
   {
