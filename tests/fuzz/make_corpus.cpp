@@ -1,12 +1,14 @@
 // Seeds the fuzz corpora from real scans: every 25th scan of a CARMEN log, encoded as the
 // range-codec target and the wire-scan target read their input, and snapshots (a pose graph of
-// a few of those scans; a grid of one partition), whole and without their trailer (which the
-// snapshot target appends).
+// a few of those scans, and the same with covered nodes, one of them released; a grid of one
+// partition), whole and without their trailer (which the snapshot target appends).
 // Usage: make_corpus LOG.clf OUT_DIR
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <string>
 #include <vector>
 
 #include "tsdslam/io/carmen_log.hpp"
@@ -53,6 +55,22 @@ void WriteSnapshotCorpus(const tsdslam::io::CarmenLog& log, const std::string& d
   s.graph = global.exportState();
   s.graph_robots = {"r1", "r2"};
   WriteSnapshotSeeds(dir, "graph", s);
+  // Covered nodes (LoopClosureConfig::covered_radius_m): robot 0's second released its scan,
+  // robot 1's second waits to.
+  tsdslam::server::Snapshot released = s;
+  slam::GlobalSlam::State& g = *released.graph;
+  g.nodes[2].covered = true;
+  g.nodes[2].has_scan = false;
+  g.nodes[2].scan = slam::LaserScan{};
+  g.nodes[2].excluded.clear();
+  g.nodes[3].covered = true;
+  g.robots[1].to_release = {3};
+  g.stats.released_nodes = 1;
+  if (const std::string why = slam::GlobalSlam::invalidState(g); !why.empty()) {
+    std::fprintf(stderr, "make_corpus: released seed: %s\n", why.c_str());
+    std::exit(1);
+  }
+  WriteSnapshotSeeds(dir, "graph-released", released);
   tsdslam::server::Snapshot grid;
   grid.partition_cells = 4;
   grid.partitions.push_back({-1, 2, std::vector<float>(16, 0.05f), std::vector<float>(16, 1.0f)});

@@ -94,6 +94,7 @@ TEST(ServerResume, TheResumedServerKeepsTheGraphAndClosesLoopsAgainstItsNodes) {
   resumed.start();
   const server::ServerStats restored = resumed.stats(true);
   EXPECT_EQ(restored.nodes, before.nodes);
+  EXPECT_EQ(restored.nodes_released, before.nodes_released);
   EXPECT_EQ(restored.loops_closed, before.loops_closed);
   EXPECT_EQ(restored.loops_between_robots, before.loops_between_robots);
   ASSERT_EQ(restored.robots.size(), 1u);
@@ -134,9 +135,9 @@ TEST(ServerResume, TheResumedServerKeepsTheGraphAndClosesLoopsAgainstItsNodes) {
     worst_m = std::max(worst_m, (Robot(after).trajectory[k].pose.translation() - truth.translation()).norm());
   }
   EXPECT_LT(worst_m, 0.1);
-  std::printf("nodes %u, after the restart %u; loops %u, after %u (%d across the restart); restored path moved up to %.4f m, "
-              "within %.3f m of the truth\n",
-              before.nodes, after.nodes, before.loops_closed, after.loops_closed, across, moved_m, worst_m);
+  std::printf("nodes %u (%u released), after the restart %u (%u released); loops %u, after %u (%d across the restart); "
+              "restored path moved up to %.4f m, within %.3f m of the truth\n",
+              before.nodes, before.nodes_released, after.nodes, after.nodes_released, before.loops_closed, after.loops_closed, across, moved_m, worst_m);
   resumed.shutdown();
 }
 

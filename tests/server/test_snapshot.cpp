@@ -115,6 +115,46 @@ TEST(Snapshot, ThePoseGraphAndTheTrajectoryAnchorsRoundTrip) {
   EXPECT_EQ(slam::GlobalSlam::invalidState(b), "");
 }
 
+TEST(Snapshot, ReleasedNodesRoundTripWithoutTheirScans) {
+  // Robot 0's second node covered and released, robot 1's covered and waiting to be.
+  Snapshot s = WithGraph();
+  const size_t full = SerializeSnapshot(s).size();
+  slam::GlobalSlam::State& g = *s.graph;
+  g.nodes[2].covered = true;
+  g.nodes[2].has_scan = false;
+  g.nodes[2].scan = slam::LaserScan{};
+  g.nodes[3].covered = true;
+  g.robots[1].to_release = {3};
+  g.stats.released_nodes = 1;
+  ASSERT_EQ(slam::GlobalSlam::invalidState(g), "");
+  const std::vector<uint8_t> bytes = SerializeSnapshot(s);
+  // The released node's 90 ranges are not written.
+  EXPECT_LE(bytes.size() + 90 * sizeof(float), full);
+  const Snapshot read = ParseSnapshot(bytes.data(), bytes.size());
+  ASSERT_TRUE(read.graph);
+  const slam::GlobalSlam::State& b = *read.graph;
+  ASSERT_EQ(b.nodes.size(), 4u);
+  EXPECT_FALSE(b.nodes[2].has_scan);
+  EXPECT_TRUE(b.nodes[2].scan.ranges_m.empty());
+  EXPECT_TRUE(b.nodes[2].covered);
+  EXPECT_EQ(b.nodes[2].stamp_s, g.nodes[2].stamp_s);
+  EXPECT_EQ(b.nodes[2].T_odom_sensor->x, g.nodes[2].T_odom_sensor->x);
+  EXPECT_TRUE(b.nodes[3].has_scan);
+  EXPECT_TRUE(b.nodes[3].covered);
+  EXPECT_EQ(b.nodes[3].scan.stamp_s, g.nodes[3].stamp_s);
+  EXPECT_FALSE(b.nodes[1].covered);
+  EXPECT_EQ(b.robots[1].to_release, std::vector<int>{3});
+  EXPECT_TRUE(b.robots[0].to_release.empty());
+  EXPECT_EQ(b.stats.released_nodes, 1);
+  EXPECT_EQ(slam::GlobalSlam::invalidState(b), "");
+  // The server takes it over: the released node stays without its scan.
+  ServerConfig config;
+  config.output_dir = ::testing::TempDir() + "/snapshot-released";
+  Server server(config);
+  server.restore(read);
+  EXPECT_EQ(server.stats().nodes_released, 1u);
+}
+
 TEST(Snapshot, AVersion1FileWithoutAGraphStillLoads) {
   // Version 1: the grid and the robots, no anchors after a trajectory, no graph flag.
   Snapshot s;

@@ -1,10 +1,12 @@
 // GlobalSlam's state export and import: a graph taken over by a new GlobalSlam has the same
 // nodes, edges, poses and loops, and continues exactly as the original does (its next loops
-// close against the nodes made before the export and its corrections move them); a state that
-// does not fit together is refused with the reason.
+// close against the nodes made before the export and its corrections move them), also with
+// covered nodes that let their scans go before and after the export; a state that does not fit
+// together is refused with the reason.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -38,6 +40,15 @@ std::vector<Pose2> CorridorOutAndBack() {
   return poses;
 }
 
+// Two laps the same way round: out, back, out again. The second lap out revisits the first's
+// poses with the same heading, so its nodes are covered (loop_closure.covered_radius_m).
+std::vector<Pose2> CorridorTwoLapsOut() {
+  std::vector<Pose2> poses = CorridorOutAndBack();
+  for (int k = 1; k <= 8; ++k) poses.push_back({1.5, 6.2 - 0.05 * k, M_PI + M_PI * k / 8.0});
+  for (double x = 1.75; x <= 18.5; x += 0.25) poses.push_back({x, 5.8, 2.0 * M_PI});
+  return poses;
+}
+
 // Adds the next `count` nodes of the drive to the graph, with their loop searches and the
 // corrections they bring.
 void Advance(GlobalSlam& global, int robot, Drive& drive, size_t count, const SlamConfig& config) {
@@ -68,10 +79,11 @@ void Advance(GlobalSlam& global, int robot, Drive& drive, size_t count, const Sl
   }
 }
 
+// Bit for bit: the import derives what the original derived, the same way.
 void ExpectSamePose(const Pose2& a, const Pose2& b, const std::string& what) {
-  EXPECT_DOUBLE_EQ(a.x, b.x) << what;
-  EXPECT_DOUBLE_EQ(a.y, b.y) << what;
-  EXPECT_DOUBLE_EQ(a.theta, b.theta) << what;
+  EXPECT_EQ(a.x, b.x) << what;
+  EXPECT_EQ(a.y, b.y) << what;
+  EXPECT_EQ(a.theta, b.theta) << what;
 }
 
 class GlobalSlamState : public ::testing::Test {
@@ -184,6 +196,83 @@ TEST_F(GlobalSlamState, AStateThatDoesNotFitTogetherIsRefusedWithTheReason) {
   bad = good;
   bad.loop_closures.front().candidate = -1;
   EXPECT_EQ(refused(bad), "pose graph: loop closure between nodes out of range");
+}
+
+TEST(GlobalSlamStateCovered, ReleasedNodesStayReleasedAndTheImportedGraphContinuesAsTheOriginal) {
+  SlamConfig config;
+  config.loop_closure.covered_radius_m = 0.3;  // the server's default
+  Drive drive;
+  drive.truth = CorridorTwoLapsOut();
+  GlobalSlam original(config);
+  original.addRobot();
+  // Out, back and 10 m into the second lap: covered nodes released, the last ones still waiting.
+  Advance(original, 0, drive, 69 + 8 + 68 + 8 + 40, config);
+  const GlobalSlam::State state = original.exportState();
+  ASSERT_GT(original.releasedNodes(), 0);
+  ASSERT_FALSE(state.robots[0].to_release.empty());
+  const int released_at_export = original.releasedNodes();
+  EXPECT_EQ(GlobalSlam::invalidState(state), "");
+
+  GlobalSlam imported(config);
+  imported.importState(state);
+  ASSERT_EQ(imported.nodeCount(), original.nodeCount());
+  EXPECT_EQ(imported.releasedNodes(), released_at_export);
+  EXPECT_EQ(imported.lastNodeCovered(0), original.lastNodeCovered(0));
+  int without_scan = 0;
+  for (int k = 0; k < original.nodeCount(); ++k) {
+    const bool released = original.nodeScan(k).scan == nullptr;
+    ASSERT_EQ(imported.nodeScan(k).scan == nullptr, released) << "node " << k;
+    without_scan += released;
+    if (!released) {
+      EXPECT_EQ(imported.nodeScan(k).scan->ranges_m, original.nodeScan(k).scan->ranges_m) << "node " << k;
+    }
+    EXPECT_EQ(imported.nodeStamp(k), original.nodeStamp(k));
+  }
+  EXPECT_EQ(without_scan, released_at_export);
+  const GlobalSlam::State again = imported.exportState();
+  EXPECT_EQ(again.robots[0].to_release, state.robots[0].to_release);
+  EXPECT_EQ(again.stats.released_nodes, released_at_export);
+  for (size_t k = 0; k < state.nodes.size(); ++k) {
+    EXPECT_EQ(again.nodes[k].covered, state.nodes[k].covered);
+    EXPECT_EQ(again.nodes[k].has_scan, state.nodes[k].has_scan);
+  }
+
+  // Both go on to the end of the second lap: the same releases, loops and poses, bit for bit.
+  Drive copy = drive;
+  Advance(original, 0, drive, 1000, config);
+  Advance(imported, 0, copy, 1000, config);
+  ASSERT_EQ(imported.nodeCount(), original.nodeCount());
+  EXPECT_EQ(imported.nodeCount(), 221);
+  EXPECT_GT(original.releasedNodes(), released_at_export);
+  EXPECT_EQ(imported.releasedNodes(), original.releasedNodes());
+  EXPECT_EQ(imported.stats().loops_closed, original.stats().loops_closed);
+  EXPECT_EQ(imported.stats().corrections, original.stats().corrections);
+  for (int k = 0; k < original.nodeCount(); ++k) {
+    ExpectSamePose(imported.graph().pose(k), original.graph().pose(k), "node " + std::to_string(k));
+    EXPECT_EQ(imported.nodeScan(k).scan == nullptr, original.nodeScan(k).scan == nullptr) << "node " << k;
+  }
+  ExpectSamePose(imported.T_map_grid(), original.T_map_grid(), "grid frame");
+  std::printf("released %d of %d nodes at the export (%zu waiting), %d of %d at the end; %d loops\n", released_at_export,
+              static_cast<int>(state.nodes.size()), state.robots[0].to_release.size(), original.releasedNodes(),
+              original.nodeCount(), original.stats().loops_closed);
+
+  // Releases that do not fit together are refused.
+  auto reason = [](const GlobalSlam::State& bad) { return GlobalSlam::invalidState(bad); };
+  size_t released = 0, kept = 0;
+  while (state.nodes[released].has_scan) ++released;
+  while (state.nodes[kept].covered || state.nodes[kept].probe) ++kept;
+  GlobalSlam::State bad = state;
+  bad.nodes[kept].has_scan = false;
+  EXPECT_EQ(reason(bad), "node " + std::to_string(kept) + ": released but neither covered nor a probe");
+  bad = state;
+  bad.stats.released_nodes += 1;
+  EXPECT_EQ(reason(bad), "released nodes counted otherwise than the nodes without scans");
+  bad = state;
+  bad.robots[0].to_release.push_back(static_cast<int>(released));
+  EXPECT_EQ(reason(bad).find("robot 0: node to release " + std::to_string(released)), 0u) << reason(bad);
+  bad = state;
+  bad.robots[0].to_release.push_back(1000);
+  EXPECT_EQ(reason(bad), "robot 0: node to release 1000 out of range or order");
 }
 
 }  // namespace

@@ -658,7 +658,7 @@ bool Finite(const Pose2& p) { return std::isfinite(p.x) && std::isfinite(p.y) &&
 void GlobalSlam::State::gridFromGraph() {
   for (Node& n : nodes) {
     n.T_grid_mapped = n.T_map_node;
-    n.in_grid = !n.probe;
+    n.in_grid = !n.probe && n.has_scan;
   }
   for (Robot& r : robots) {
     if (r.last_node >= 0 && static_cast<size_t>(r.last_node) < nodes.size()) {
@@ -674,7 +674,8 @@ GlobalSlam::State GlobalSlam::exportState() const {
   state.robots.reserve(robots_.size());
   for (const Robot& r : robots_) {
     state.robots.push_back({r.last_node, r.T_grid_last_node, r.travel_m, r.last_attempt_travel_m, r.last_closure_travel_m,
-                            r.failed_since_closure, r.last_rebuild_travel_m});
+                            r.failed_since_closure, r.last_rebuild_travel_m,
+                            std::vector<int>(r.to_release.begin(), r.to_release.end())});
   }
   // A node's first link is to its robot's previous node (addNode), when it has one.
   std::vector<uint8_t> robot_seen(robots_.size(), 0);
@@ -684,8 +685,22 @@ GlobalSlam::State GlobalSlam::exportState() const {
     uint8_t& seen = robot_seen[static_cast<size_t>(n.robot)];
     const double step_m = seen && !links_[k].empty() ? links_[k].front().second : 0.0;
     seen = 1;
-    state.nodes.push_back({n.robot, n.travel_m, step_m, n.scan, n.excluded, n.probe, graph_.pose(static_cast<int>(k)),
-                           mapped_poses_[k], in_grid_[k] != 0});
+    State::Node& s = state.nodes.emplace_back();
+    s.robot = n.robot;
+    s.travel_m = n.travel_m;
+    s.step_m = step_m;
+    s.stamp_s = n.stamp_s;
+    s.T_odom_sensor = n.T_odom_sensor;
+    s.has_scan = n.data != nullptr;
+    if (n.data) {
+      s.scan = n.data->scan;
+      s.excluded = n.data->excluded;
+    }
+    s.probe = n.probe;
+    s.covered = n.covered;
+    s.T_map_node = graph_.pose(static_cast<int>(k));
+    s.T_grid_mapped = mapped_poses_[k];
+    s.in_grid = in_grid_[k] != 0;
   }
   state.edges = graph_.edges();
   state.priors = graph_.priors();
@@ -701,11 +716,23 @@ std::string GlobalSlam::invalidState(const State& state) {
   const size_t n = state.nodes.size();
   auto node_ok = [&](int k) { return k >= 0 && static_cast<size_t>(k) < n; };
   std::vector<int> last_of_robot(state.robots.size(), -1);
+  int released = 0;
   for (size_t k = 0; k < n; ++k) {
     const State::Node& node = state.nodes[k];
     const std::string which = "node " + std::to_string(k) + ": ";
     if (node.robot < 0 || static_cast<size_t>(node.robot) >= state.robots.size()) return which + "robot out of range";
     last_of_robot[static_cast<size_t>(node.robot)] = static_cast<int>(k);
+    if (!Finite(node.T_map_node) || !Finite(node.T_grid_mapped) || !std::isfinite(node.travel_m) ||
+        !std::isfinite(node.step_m) || !std::isfinite(node.stamp_s) || (node.T_odom_sensor && !Finite(*node.T_odom_sensor))) {
+      return which + "value not finite";
+    }
+    if (node.probe && node.covered) return which + "a probe is never covered";
+    if (!node.has_scan) {
+      // Only what addNode lets go: a covered node or a probe, passed by its robot.
+      if (!node.covered && !node.probe) return which + "released but neither covered nor a probe";
+      ++released;
+      continue;
+    }
     const ScanGeometry& g = node.scan.geometry;
     if (g.beam_count < 1 || static_cast<size_t>(g.beam_count) != node.scan.ranges_m.size()) {
       return which + "ranges do not fit the scan geometry";
@@ -715,18 +742,24 @@ std::string GlobalSlam::invalidState(const State& state) {
       return which + "bad scan geometry";
     }
     if (!node.excluded.empty() && node.excluded.size() != node.scan.ranges_m.size()) return which + "excluded beams do not fit the scan";
-    if (!Finite(node.T_map_node) || !Finite(node.T_grid_mapped) || !std::isfinite(node.travel_m) ||
-        !std::isfinite(node.step_m) || !std::isfinite(node.scan.stamp_s) ||
-        (node.scan.T_odom_sensor && !Finite(*node.scan.T_odom_sensor))) {
-      return which + "value not finite";
-    }
   }
+  if (released != state.stats.released_nodes) return "released nodes counted otherwise than the nodes without scans";
   for (size_t i = 0; i < state.robots.size(); ++i) {
     const State::Robot& r = state.robots[i];
     if (r.last_node != last_of_robot[i]) return "robot " + std::to_string(i) + ": last node is not its last";
     if (!Finite(r.T_grid_last_node) || !std::isfinite(r.travel_m) || !std::isfinite(r.last_attempt_travel_m) ||
         !std::isfinite(r.last_closure_travel_m) || !std::isfinite(r.last_rebuild_travel_m)) {
       return "robot " + std::to_string(i) + ": value not finite";
+    }
+    // Its covered nodes and probes that still hold their scans, in the order it made them.
+    int previous = -1;
+    for (int k : r.to_release) {
+      const std::string which = "robot " + std::to_string(i) + ": node to release " + std::to_string(k);
+      if (!node_ok(k) || k <= previous) return which + " out of range or order";
+      const State::Node& node = state.nodes[static_cast<size_t>(k)];
+      if (static_cast<size_t>(node.robot) != i) return which + " is another robot's";
+      if (!node.has_scan || !(node.covered || node.probe)) return which + " has no scan or is neither covered nor a probe";
+      previous = k;
     }
   }
   for (const PoseGraphEdge& e : state.edges) {
@@ -759,7 +792,8 @@ void GlobalSlam::importState(State state) {
     robot.last_closure_travel_m = r.last_closure_travel_m;
     robot.failed_since_closure = r.failed_since_closure;
     robot.last_rebuild_travel_m = r.last_rebuild_travel_m;
-    robots_.push_back(robot);
+    robot.to_release.assign(r.to_release.begin(), r.to_release.end());
+    robots_.push_back(std::move(robot));
   }
   // Clouds and match points as addNode makes them from the integrated scan (a localizer that
   // smooths otherwise than integration matches restored nodes by the integration's smoothing).
@@ -777,9 +811,20 @@ void GlobalSlam::importState(State state) {
       links_[k].emplace_back(prev, n.step_m);
     }
     prev = static_cast<int>(k);
-    ScanCloud cloud = MakeScanCloud(n.scan, loc.match_max_range_m);
-    std::vector<Eigen::Vector2d> points = MatchPoints(n.scan, loc);
-    nodes_.push_back({n.robot, n.travel_m, std::move(n.scan), std::move(n.excluded), std::move(cloud), std::move(points), n.probe});
+    Node made{n.robot, n.travel_m, n.stamp_s, n.T_odom_sensor, nullptr, n.probe};
+    made.covered = n.covered;
+    if (n.has_scan) {
+      n.scan.stamp_s = n.stamp_s;
+      n.scan.T_odom_sensor = n.T_odom_sensor;
+      ScanCloud cloud = MakeScanCloud(n.scan, loc.match_max_range_m);
+      std::vector<Eigen::Vector2d> points = MatchPoints(n.scan, loc);
+      cloud.points_sensor.shrink_to_fit();
+      cloud.normals_sensor.shrink_to_fit();
+      points.shrink_to_fit();
+      made.data = std::make_shared<const NodeData>(
+          NodeData{std::move(n.scan), std::move(n.excluded), std::move(cloud), std::move(points)});
+    }
+    nodes_.push_back(std::move(made));
   }
   for (const PoseGraphEdge& e : state.edges) graph_.addEdge(e);
   for (const PoseGraph::Prior& p : state.priors) graph_.addPrior(p.node, p.T_map_node, p.information);

@@ -159,10 +159,12 @@ Server::Robot* Server::findRobot(const std::string& name) {
 
 Server::Robot* Server::addRobot(const RobotConfig& config, bool from_announce) {
   int index = 0;
+  bool last_node_covered = false;  // a restored robot's, for the spacing of its next node
   {
     std::lock_guard<std::mutex> lock(global_mutex_);
     if (const std::optional<int> restored = takeRestoredGraphIndex(config.name)) {
       index = *restored;
+      last_node_covered = global_.lastNodeCovered(index);
     } else {
       index = global_.addRobot();
       node_of_item_.emplace_back();
@@ -173,6 +175,7 @@ Server::Robot* Server::addRobot(const RobotConfig& config, bool from_announce) {
   admission.max_stamp_jump_s = config_.max_stamp_jump_s;
   auto robot = std::make_unique<Robot>(config, index, admission);
   robot->slam_enabled = config.slam_enabled;
+  robot->last_node_covered = last_node_covered;
   const slam::Pose2 start = config.T_map_sensor_start.value_or(slam::Pose2::Identity());
   {
     // The start pose is in the map's frame; the tracker works in the grid's.

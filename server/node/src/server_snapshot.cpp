@@ -55,6 +55,7 @@ bool Server::restoreGraph(const Snapshot& snapshot) {
   loops_closed_ = static_cast<uint32_t>(global_.stats().loops_closed);
   loops_between_robots_ = static_cast<uint32_t>(global_.stats().loops_between_robots);
   map_rebuilds_ = static_cast<uint32_t>(global_.stats().map_rebuilds);
+  nodes_released_ = static_cast<uint32_t>(global_.releasedNodes());
   // The published map starts as a copy of the tracking grid (a grid does not copy itself).
   Snapshot partitions;
   CopyGrid(grid, &partitions);
@@ -68,9 +69,9 @@ bool Server::restoreGraph(const Snapshot& snapshot) {
     std::lock_guard<std::mutex> lock(export_mutex_);
     export_grid_ = std::move(published);
   }
-  spdlog::info("restored the pose graph: {} nodes of {} robots, {} loops ({} between robots); map rebuilt in {:.2f} s "
-               "({} partitions)",
-               global_.nodeCount(), robot_names_.size(), global_.stats().loops_closed,
+  spdlog::info("restored the pose graph: {} nodes ({} released their scans) of {} robots, {} loops ({} between robots); "
+               "map rebuilt in {:.2f} s ({} partitions)",
+               global_.nodeCount(), global_.releasedNodes(), robot_names_.size(), global_.stats().loops_closed,
                global_.stats().loops_between_robots, SecondsSince(t0), partitions.partitions.size());
   return true;
 }

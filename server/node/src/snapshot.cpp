@@ -15,7 +15,8 @@ namespace tsdslam::server {
 namespace {
 
 constexpr char kMagic[8] = {'T', 'S', 'D', 'S', 'N', 'A', 'P', '1'};
-// Version 2 added the trajectory anchors and the pose graph; version 1 files still load.
+// Version 2 added the trajectory anchors and the pose graph (released nodes without their
+// scans); version 1 files still load.
 constexpr uint32_t kVersion = 2;
 constexpr uint32_t kMaxCount = 50'000'000;
 // Limits a corrupt file could exceed: no robot name comes near them (names are at most 31
@@ -135,6 +136,8 @@ void PutGraph(Writer& w, const slam::GlobalSlam::State& g, const std::vector<std
     w.put(r.last_closure_travel_m);
     w.put(static_cast<int32_t>(r.failed_since_closure));
     w.put(r.last_rebuild_travel_m);
+    w.put(static_cast<uint32_t>(r.to_release.size()));
+    for (int k : r.to_release) w.put(static_cast<int32_t>(k));
   }
   w.put(static_cast<uint32_t>(g.nodes.size()));
   for (const slam::GlobalSlam::State::Node& n : g.nodes) {
@@ -143,17 +146,21 @@ void PutGraph(Writer& w, const slam::GlobalSlam::State& g, const std::vector<std
     w.put(n.step_m);
     w.put(static_cast<uint8_t>(n.probe));
     w.put(static_cast<uint8_t>(n.in_grid));
+    w.put(static_cast<uint8_t>(n.covered));
     w.putPose(n.T_map_node);
     w.putPose(n.T_grid_mapped);
+    w.put(n.stamp_s);
+    w.put(static_cast<uint8_t>(n.T_odom_sensor.has_value()));
+    w.putPose(n.T_odom_sensor.value_or(slam::Pose2{}));
+    // A released node's scan is gone: only the flag.
+    w.put(static_cast<uint8_t>(n.has_scan));
+    if (!n.has_scan) continue;
     const slam::LaserScan& scan = n.scan;
-    w.put(scan.stamp_s);
     w.put(scan.geometry.angle_min_rad);
     w.put(scan.geometry.angle_increment_rad);
     w.put(static_cast<int32_t>(scan.geometry.beam_count));
     w.put(scan.geometry.range_min_m);
     w.put(scan.geometry.range_max_m);
-    w.put(static_cast<uint8_t>(scan.T_odom_sensor.has_value()));
-    w.putPose(scan.T_odom_sensor.value_or(slam::Pose2{}));
     w.put(static_cast<uint32_t>(scan.ranges_m.size()));
     w.putFloats(scan.ranges_m);
     // No beam left out is as good as none listed.
@@ -186,7 +193,7 @@ void PutGraph(Writer& w, const slam::GlobalSlam::State& g, const std::vector<std
   }
   const slam::GlobalSlamStats& st = g.stats;
   for (int v : {st.nodes, st.probe_nodes, st.loop_attempts, st.loops_closed, st.loops_between_robots, st.loop_retries,
-                st.map_rebuilds, st.corrections}) {
+                st.map_rebuilds, st.released_nodes, st.corrections}) {
     w.put(static_cast<int32_t>(v));
   }
   w.put(st.loop_closure_s);
@@ -198,7 +205,7 @@ void PutGraph(Writer& w, const slam::GlobalSlam::State& g, const std::vector<std
 
 // The structure only: GlobalSlam::invalidState judges whether the indices fit together.
 void GetGraph(Reader& r, slam::GlobalSlam::State* g, std::vector<std::string>* names) {
-  const uint32_t robots = r.getCount(4 + 4 + 4 + 7 * 8, kMaxRobots, "graph robot");
+  const uint32_t robots = r.getCount(4 + 4 + 4 + 7 * 8 + 4, kMaxRobots, "graph robot");
   g->robots.resize(robots);
   names->resize(robots);
   for (uint32_t i = 0; i < robots; ++i) {
@@ -211,8 +218,11 @@ void GetGraph(Reader& r, slam::GlobalSlam::State* g, std::vector<std::string>* n
     rs.last_closure_travel_m = r.get<double>();
     rs.failed_since_closure = r.get<int32_t>();
     rs.last_rebuild_travel_m = r.get<double>();
+    rs.to_release.resize(r.getCount(4, kMaxCount, "node to release"));
+    for (int& k : rs.to_release) k = r.get<int32_t>();
   }
-  constexpr size_t kNodeMinBytes = 4 + 2 * 8 + 2 + 6 * 8 + 8 + 2 * 8 + 4 + 2 * 8 + 1 + 3 * 8 + 4 + 4;
+  // A released node's bytes (a node with its scan holds more).
+  constexpr size_t kNodeMinBytes = 4 + 2 * 8 + 3 + 6 * 8 + 8 + 1 + 3 * 8 + 1;
   const uint32_t nodes = r.getCount(kNodeMinBytes, kMaxCount, "graph node");
   g->nodes.resize(nodes);
   for (slam::GlobalSlam::State::Node& n : g->nodes) {
@@ -221,18 +231,23 @@ void GetGraph(Reader& r, slam::GlobalSlam::State* g, std::vector<std::string>* n
     n.step_m = r.get<double>();
     n.probe = r.get<uint8_t>() != 0;
     n.in_grid = r.get<uint8_t>() != 0;
+    n.covered = r.get<uint8_t>() != 0;
     n.T_map_node = r.getPose();
     n.T_grid_mapped = r.getPose();
+    n.stamp_s = r.get<double>();
+    const bool has_odom = r.get<uint8_t>() != 0;
+    const slam::Pose2 odom = r.getPose();
+    if (has_odom) n.T_odom_sensor = odom;
+    n.has_scan = r.get<uint8_t>() != 0;
+    if (!n.has_scan) continue;
     slam::LaserScan& scan = n.scan;
-    scan.stamp_s = r.get<double>();
+    scan.stamp_s = n.stamp_s;
+    scan.T_odom_sensor = n.T_odom_sensor;
     scan.geometry.angle_min_rad = r.get<double>();
     scan.geometry.angle_increment_rad = r.get<double>();
     scan.geometry.beam_count = r.get<int32_t>();
     scan.geometry.range_min_m = r.get<double>();
     scan.geometry.range_max_m = r.get<double>();
-    const bool has_odom = r.get<uint8_t>() != 0;
-    const slam::Pose2 odom = r.getPose();
-    if (has_odom) scan.T_odom_sensor = odom;
     r.getFloats(r.getCount(sizeof(float), kMaxBeams, "range"), &scan.ranges_m);
     r.getBytes(r.getCount(1, kMaxBeams, "excluded beam"), &n.excluded);
   }
@@ -264,7 +279,7 @@ void GetGraph(Reader& r, slam::GlobalSlam::State* g, std::vector<std::string>* n
   }
   slam::GlobalSlamStats& st = g->stats;
   for (int* v : {&st.nodes, &st.probe_nodes, &st.loop_attempts, &st.loops_closed, &st.loops_between_robots,
-                 &st.loop_retries, &st.map_rebuilds, &st.corrections}) {
+                 &st.loop_retries, &st.map_rebuilds, &st.released_nodes, &st.corrections}) {
     *v = r.get<int32_t>();
   }
   st.loop_closure_s = r.get<double>();

@@ -175,14 +175,21 @@ class GlobalSlam {
       double last_closure_travel_m = 0.0;
       int failed_since_closure = 0;
       double last_rebuild_travel_m = 0.0;
+      std::vector<int> to_release;  // covered nodes and probes still holding their scans, oldest first
     };
     struct Node {
       int robot = 0;
       double travel_m = 0.0;    // the robot's driving up to the node
       double step_m = 0.0;      // of it: from the robot's previous node (0: its first)
-      LaserScan scan;           // as integration saw it (ranges smoothed)
+      double stamp_s = 0.0;     // the scan's
+      std::optional<Pose2> T_odom_sensor;  // the scan's
+      /// The node still holds its scan (false: released, LoopClosureConfig::covered_radius_m;
+      /// scan and excluded are then empty and ignored).
+      bool has_scan = true;
+      LaserScan scan;           // as integration saw it (ranges smoothed); its stamp and odometry are the node's
       std::vector<uint8_t> excluded;  // footprint filter's beams (empty: none)
       bool probe = false;
+      bool covered = false;
       Pose2 T_map_node;         // the graph's pose
       Pose2 T_grid_mapped;      // where it lies in the grid
       bool in_grid = true;
@@ -197,18 +204,21 @@ class GlobalSlam {
     bool unapplied = false;
     int refined_nodes = 0;
 
-    /// The owner's grid holds every node but the probes at its graph pose (a grid rebuilt from
-    /// the graph, as buildGrid(true) makes it): the grid's frame becomes the graph's.
+    /// The owner's grid holds every node that keeps its scan, but the probes, at its graph pose
+    /// (a grid rebuilt from the graph, as buildGrid(true) makes it): the grid's frame becomes the
+    /// graph's.
     void gridFromGraph();
   };
-  /// A copy of the state (the scans included).
+  /// A copy of the state (the scans the nodes still hold included).
   State exportState() const;
   /// Why the state cannot be imported (an index out of range, a scan whose ranges do not fit
-  /// its geometry, a pose not finite, ...); empty when it can.
+  /// its geometry, a pose not finite, a node to release that is neither covered nor a probe,
+  /// ...); empty when it can.
   static std::string invalidState(const State& state);
   /// Takes a state over (robots, nodes, graph, loops, counters), recomputing what it derives from
-  /// the scans with this GlobalSlam's config; robots added afterwards get the next indices. Only
-  /// on a GlobalSlam without robots. Throws std::invalid_argument with invalidState's reason.
+  /// the scans kept (clouds, match points) with this GlobalSlam's config; robots added afterwards
+  /// get the next indices. Only on a GlobalSlam without robots. Throws std::invalid_argument with
+  /// invalidState's reason.
   void importState(State state);
 
  private:

@@ -1,7 +1,7 @@
 #pragma once
 // Server snapshots: each robot's state and trajectory, and either the global SLAM's pose graph
-// (loop closure on: every node with its scan, the edges, loops and counters; the map is rebuilt
-// from the nodes at their graph poses) or the TSD grid's partitions (loop closure off), in one
+// (loop closure on: every node, with its scan unless it released it, the edges, loops and
+// counters; the map is rebuilt from the nodes that keep their scans, at their graph poses) or the TSD grid's partitions (loop closure off), in one
 // binary file written atomically (io::WriteFileAtomically: temporary file, fsync, rename) and
 // closed by a CRC-32 of everything before it. Reading checks size, magic, version and checksum
 // before it parses anything, bounds every count by the bytes left, and parses into a fresh value:
