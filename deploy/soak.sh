@@ -5,16 +5,18 @@
 # warning lines in the server log, each robot's ATE, and the share of the walls seen from the
 # robots' true paths that the final map holds (tsdslam-eval --walls-of). Writes DIR/memory.csv,
 # DIR/soak.md and the run's outputs.
-# Usage: deploy/soak.sh [--minutes N] [--out DIR]   (default 10 minutes, soak-out/)
+# Usage: deploy/soak.sh [--minutes N] [--out DIR] [--config FILE]   (default 10 minutes, soak-out/;
+#        FILE: the server's settings, as deploy/server.yaml)
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="$repo/build/bin"
-minutes=10 out="$repo/soak-out"
+minutes=10 out="$repo/soak-out" config=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --minutes) minutes="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    --config) config=(--config "$(realpath "$2")"); shift 2 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
     *) echo "soak.sh: unknown argument: $1" >&2; exit 2 ;;
   esac
 done
@@ -22,7 +24,7 @@ mkdir -p "$out"
 export CYCLONEDDS_URI="file://$repo/deploy/loopback.xml"
 export TSDSLAM_DDS_TAG="soak-$$"
 duration=$(awk -v m="$minutes" 'BEGIN { print m * 60 }')
-"$bin/tsdslam-server" --output-dir "$out" --duration 36000 > "$out/server.log" 2>&1 &
+"$bin/tsdslam-server" "${config[@]}" --output-dir "$out" --duration 36000 > "$out/server.log" 2>&1 &
 server=$!
 trap 'kill -TERM $server 2>/dev/null || true' EXIT
 epoch=$(python3 -c 'import time; print(f"{time.time() + 3.0:.3f}")')
