@@ -65,6 +65,7 @@ int main(int argc, char** argv) {
   std::string map_out;
   double map_wait_s = 10.0;
   double min_rate_hz = 2.0;
+  double reannounce_interval_s = client::ClientConfig{}.reannounce_interval_s;
   bool no_odom = false, quiet = false, lockstep = false, raw_ranges = false, slam_off = false;
   app.add_option("--id", id, "robot name, 1-31 characters of [A-Za-z0-9_-]")->required();
   auto* replay_opt = app.add_option("--replay", replay, "CARMEN log to replay")->check(CLI::ExistingFile);
@@ -92,6 +93,9 @@ int main(int argc, char** argv) {
   app.add_option("--silence-for", silence_for_s, "... for this many seconds (the robot keeps driving)");
   app.add_flag("--raw-ranges", raw_ranges, "send 2 bytes per beam instead of the compact encoding");
   app.add_flag("--slam-off", slam_off, "announce with SLAM switched off");
+  app.add_option("--reannounce-interval", reannounce_interval_s,
+                 "seconds between refreshes of the announce with the latest tracked pose (a server restarted "
+                 "afresh places the robot there); 0: announce once")->check(CLI::NonNegativeNumber);
   app.add_flag("--quiet", quiet, "do not print every pose");
   CLI11_PARSE(app, argc, argv);
   if (replay.empty() == sim.empty()) {
@@ -113,6 +117,7 @@ int main(int argc, char** argv) {
     cc.domain_id = static_cast<uint32_t>(domain);
     cc.link_profile = profile;
     cc.compact_ranges = !raw_ranges;
+    cc.reannounce_interval_s = reannounce_interval_s;
     cc.slam_enabled = !slam_off;
     cc.rate.min_rate_hz = min_rate_hz;
     if (!dds_config.empty()) cc.dds_config = io::ReadTextFile(dds_config);

@@ -295,6 +295,37 @@ TEST(Reliability, AResumedServerPicksUpARunningFleetWithin10Seconds) {
   }
 }
 
+// The server killed and restarted WITHOUT --resume (its map and robot table gone) while three
+// simulated robots keep driving: each robot's announce, refreshed with its latest tracked pose and
+// the odometry at it, places it where it is, so the new map is built in the old map's frame and the
+// poses each robot receives stay on its ground truth across the restart (unaligned ATE).
+TEST(Reliability, AFreshServerPlacesARunningFleetWhereItIs) {
+  const std::string out = ::testing::TempDir() + "/tsdslam-fresh-" + std::to_string(getpid());
+  std::filesystem::remove_all(out);
+  const std::string command = std::string(TSDSLAM_SOURCE_DIR) + "/tests/reliability/crash_resume.sh " + TSDSLAM_BIN_DIR +
+                              " " + TSDSLAM_SOURCE_DIR + " " + out + " --no-resume r1 r2 r3 > " + out + ".log 2>&1";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << ReadText(out + ".log");
+  const std::string log2 = ReadText(out + "/server2.log");
+  EXPECT_EQ(log2.find("restored a snapshot"), std::string::npos);
+  const double restart_s = std::stod(ReadText(out + "/restart_s"));
+  for (const std::string robot : {"r1", "r2", "r3"}) {
+    EXPECT_NE(log2.find("robot '" + robot + "' added (announced), start pose"), std::string::npos) << log2;
+    const double tracking_s = FirstTrackingAfter(ReadText(out + "/" + robot + ".log"), restart_s);
+    ASSERT_FALSE(std::isnan(tracking_s)) << robot << " never tracking after the restart";
+    EXPECT_LE(tracking_s - restart_s, 10.0) << robot;
+    const io::Trajectory received = io::ReadTum(out + "/" + robot + ".client.tum");
+    int after = 0;
+    for (const auto& p : received) after += p.stamp_s > restart_s ? 1 : 0;
+    const io::AteResult ate = io::AbsoluteTrajectoryError(received, io::ReadTum(out + "/" + robot + ".gt.tum"), false, 0.01);
+    std::printf("%s: tracking %.2f s after the fresh restart; received-pose ATE %.4f m over %d poses (%d after)\n",
+                robot.c_str(), tracking_s - restart_s, ate.rmse_m, ate.matched, after);
+    EXPECT_GT(after, 200) << robot;
+    EXPECT_GT(ate.matched, 500) << robot;
+    EXPECT_LE(ate.rmse_m, 0.05) << robot;
+  }
+}
+
 // Three LIDAR models (1081 beams / 270 deg / 30 m / 20 Hz, 180 / 180 deg / 80 m / 10 Hz, 360 /
 // 360 deg / 12 m / 15 Hz) map one office together, on three clocks minutes apart (scenario time
 // + 600, 900, 180 s; the server never compares a robot's stamps with its own clock or another

@@ -30,7 +30,7 @@ class ServerTest : public ::testing::Test {
 
   void SetUp() override {
     scenario_ = sim::LoadScenario(kScenario);
-    server::ServerConfig config;
+    server::ServerConfig& config = config_;
     config.domain_id = 0;
     config.output_dir = ::testing::TempDir() + "/server-test";
     config.map_publish_rate_hz = 2.0;
@@ -78,8 +78,46 @@ class ServerTest : public ::testing::Test {
   }
 
   sim::Scenario scenario_;
+  server::ServerConfig config_;
   std::unique_ptr<server::Server> server_;
 };
+
+// A server that starts afresh (no map, no robots) while a robot drives on: the robot's refreshed
+// announce places it at its latest tracked pose, bridged with odometry to its next scan, not at
+// the start pose it first announced.
+TEST_F(ServerTest, AFreshServerPlacesARobotAtItsLatestPose) {
+  client::ClientConfig cc = clientConfig(0);
+  cc.reannounce_interval_s = 0.2;
+  client::RobotClient a(cc);
+  ASSERT_TRUE(a.waitForServer(10.0));
+  sim::RobotSimulator sim(scenario_, 0);
+  client::PoseUpdate pose;
+  for (int k = 0; k < 60; ++k) {
+    auto s = sim.next();
+    ASSERT_TRUE(s);
+    ASSERT_TRUE(SendAndWait(a, s->scan, &pose)) << "scan " << k;
+  }
+  ASSERT_EQ(pose.state, tsdslam_wire_STATE_TRACKING);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the refreshed announce goes out
+  server_->shutdown();
+  server_.reset();
+  for (int k = 0; k < 40; ++k) ASSERT_TRUE(sim.next());  // 2 s of driving with no server
+  server_ = std::make_unique<server::Server>(config_);
+  server_->start();
+  ASSERT_TRUE(a.waitForServer(10.0));
+  double max_error_m = 0.0;
+  int answered = 0;
+  for (int k = 0; k < 60; ++k) {
+    auto s = sim.next();
+    ASSERT_TRUE(s);
+    if (!SendAndWait(a, s->scan, &pose, 1.0)) continue;  // the first scans may beat the announce
+    ++answered;
+    max_error_m = std::max(max_error_m, (pose.T_map_sensor.translation() - s->T_world_sensor.translation()).norm());
+  }
+  EXPECT_GE(answered, 55);
+  EXPECT_LT(max_error_m, 0.05);
+  std::printf("fresh server: %d / 60 scans answered, largest error %.4f m\n", answered, max_error_m);
+}
 
 TEST_F(ServerTest, TracksASimulatedRobotAndAnswersOnlyIt) {
   client::RobotClient a(clientConfig(0));

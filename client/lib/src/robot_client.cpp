@@ -64,6 +64,7 @@ struct RobotClient::Dds {
   struct Sent {
     Clock::time_point time;
     double stamp_s;
+    std::optional<slam::Pose2> T_odom_sensor;
   };
   std::map<uint32_t, Sent> sent;  // seq -> send time and stamp
 };
@@ -71,16 +72,23 @@ struct RobotClient::Dds {
 RobotClient::RobotClient(const ClientConfig& config) : config_(config), rate_(config.rate) {
   if (auto why = dds::ValidateRobotName(config.robot); !why.empty()) throw std::invalid_argument(why);
   if (auto why = config.geometry.validate(); !why.empty()) throw std::invalid_argument(why);
+  if (!(config.reannounce_interval_s >= 0.0)) throw std::invalid_argument("reannounce_interval_s must not be negative");
   dds_ = std::make_unique<Dds>(config_, dds::ParseLinkProfile(config.link_profile));
-  tsdslam_wire_Announce a{};
-  dds::CopyBounded(a.robot, config.robot);
-  a.geometry = dds::ToWire(config.geometry);
-  a.footprint_half_size_m = static_cast<float>(config.footprint_half_size_m);
-  a.has_start_pose = config.T_map_sensor_start.has_value();
-  if (config.T_map_sensor_start) a.T_map_sensor_start = dds::ToWire(*config.T_map_sensor_start);
-  a.slam_enabled = config.slam_enabled;
-  dds_->announce_writer.write(a);
+  announce(config.T_map_sensor_start, std::nullopt);
   thread_ = std::thread([this] { receiveLoop(); });
+}
+
+void RobotClient::announce(const std::optional<slam::Pose2>& T_map_sensor, const std::optional<slam::Pose2>& T_odom_sensor) {
+  tsdslam_wire_Announce a{};
+  dds::CopyBounded(a.robot, config_.robot);
+  a.geometry = dds::ToWire(config_.geometry);
+  a.footprint_half_size_m = static_cast<float>(config_.footprint_half_size_m);
+  a.has_start_pose = T_map_sensor.has_value();
+  if (T_map_sensor) a.T_map_sensor_start = dds::ToWire(*T_map_sensor);
+  a.slam_enabled = config_.slam_enabled;
+  a.has_start_odom = T_map_sensor.has_value() && T_odom_sensor.has_value();
+  if (a.has_start_odom) a.T_odom_sensor_start = dds::ToWire(*T_odom_sensor);
+  dds_->announce_writer.write(a);
 }
 
 RobotClient::~RobotClient() {
@@ -97,7 +105,7 @@ uint32_t RobotClient::publishScan(const slam::LaserScan& scan) {
               &wire);
   {
     std::lock_guard<std::mutex> lock(dds_->sent_mutex);
-    dds_->sent[seq] = {Clock::now(), scan.stamp_s};
+    dds_->sent[seq] = {Clock::now(), scan.stamp_s, scan.T_odom_sensor};
     while (dds_->sent.size() > 1024) dds_->sent.erase(dds_->sent.begin());
   }
   dds_->scan_writer.write(wire.sample);
@@ -143,8 +151,17 @@ bool RobotClient::waitForServer(double timeout_s) const {
 }
 
 void RobotClient::receiveLoop() {
+  // The latest tracked pose (and the odometry of its scan) not yet re-announced.
+  std::optional<slam::Pose2> tracked_pose, tracked_odom;
+  Clock::time_point last_announce = Clock::now();
   while (running_) {
     dds_->waitset.wait(DDS_MSECS(200));
+    if (tracked_pose && config_.reannounce_interval_s > 0.0 &&
+        Clock::now() - last_announce >= std::chrono::duration<double>(config_.reannounce_interval_s)) {
+      announce(tracked_pose, tracked_odom);
+      tracked_pose.reset();
+      last_announce = Clock::now();
+    }
     dds_->pose_reader.takeEach([&](const tsdslam_wire_RobotPoses& w, const dds_sample_info_t&) {
       const Clock::time_point now = Clock::now();
       if (dds::FromBounded(w.robot) != config_.robot) {
@@ -164,12 +181,21 @@ void RobotClient::receiveLoop() {
                                        e.sigma_theta_rad * e.sigma_theta_rad).asDiagonal();
         u.latency_s = std::numeric_limits<double>::quiet_NaN();
         u.scan_stamp_s = std::numeric_limits<double>::quiet_NaN();
+        std::optional<slam::Pose2> odom;
+        bool known = false;
         {
           std::lock_guard<std::mutex> lock(dds_->sent_mutex);
           if (auto it = dds_->sent.find(e.scan_seq); it != dds_->sent.end()) {
             u.latency_s = std::chrono::duration<double>(now - it->second.time).count();
             u.scan_stamp_s = it->second.stamp_s;
+            odom = it->second.T_odom_sensor;
+            known = true;
           }
+        }
+        // Only a tracked pose of a scan this client sent is worth re-announcing.
+        if (known && e.state == tsdslam_wire_STATE_TRACKING) {
+          tracked_pose = u.T_map_sensor;
+          tracked_odom = odom;
         }
         std::function<void(const PoseUpdate&)> callback;
         {

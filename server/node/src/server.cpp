@@ -181,6 +181,7 @@ Server::Robot* Server::addRobot(const RobotConfig& config, bool from_announce) {
   }
   robot->T_map_sensor = start;
   robot->has_pose = config.T_map_sensor_start.has_value();
+  robot->resume_odom = config.T_odom_sensor_start;  // the first scan is bridged from it
   robot->publisher = dds::CreatePublisher(dds_->participant, dds::RobotPartition(config.name));
   robot->pose_writer = std::make_unique<dds::Writer<tsdslam_wire_RobotPoses>>(robot->publisher.get(), dds_->pose_topic,
                                                                               dds::PoseQos(dds_->profile));
@@ -190,8 +191,9 @@ Server::Robot* Server::addRobot(const RobotConfig& config, bool from_announce) {
     robots_.push_back(std::move(robot));
   }
   raw->thread = std::thread([this, raw] { localizeLoop(raw); });
-  spdlog::info("robot '{}' added ({}), start pose {:.3f} {:.3f} {:.3f}{}", config.name,
+  spdlog::info("robot '{}' added ({}), start pose {:.3f} {:.3f} {:.3f}{}{}", config.name,
                from_announce ? "announced" : "configured", start.x, start.y, start.theta,
+               config.T_odom_sensor_start ? " (its latest pose, re-announced; bridged with odometry)" : "",
                config.slam_enabled ? "" : ", SLAM off");
   return raw;
 }

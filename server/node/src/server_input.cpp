@@ -50,6 +50,8 @@ void Server::handleAnnounces() {
         return;
       }
       rc.T_map_sensor_start = start;
+      slam::Pose2 odom;
+      if (a.has_start_odom && dds::FromWire(a.T_odom_sensor_start, &odom)) rc.T_odom_sensor_start = odom;
     }
     // A footprint from the wire is taken only when it is a sensible robot size.
     constexpr float kMaxFootprintHalfSizeM = 10.0f;

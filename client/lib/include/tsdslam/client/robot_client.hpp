@@ -1,7 +1,8 @@
 #pragma once
 // The robot side of tsdslam: a small library a robot's own C++ code links to send its scans (with
 // odometry when it has it) and receive its own poses. It announces the robot on construction
-// (reliable, transient local, so a server started later still learns of it), writes scans best
+// (reliable, transient local, so a server started later still learns of it) and refreshes the
+// announce with its latest pose while it is tracked (see reannounce_interval_s), writes scans best
 // effort, and reads poses only from the robot's own partition, so other robots' poses never
 // reach it.
 //
@@ -48,6 +49,11 @@ struct ClientConfig {
   /// the rate drops, down to rate.min_rate_hz; when the link is clear it grows back. The server
   /// bridges the gaps with odometry (its prediction spans however many scans were skipped).
   RateControlConfig rate;
+  /// The announce (reliable, transient local) is re-written at most this often with the robot's
+  /// latest tracked pose and the odometry of that scan, so a server that starts afresh (killed and
+  /// restarted without --resume) places the robot where it is, in the same map frame, not at
+  /// T_map_sensor_start. A server that knows the robot keeps its own pose. 0: announce once.
+  double reannounce_interval_s = 1.0;
 };
 
 /// A pose the server sent for one of this robot's scans.
@@ -98,6 +104,8 @@ class RobotClient {
  private:
   struct Dds;
   void receiveLoop();
+  /// Writes the announce; with a start pose (and the odometry at it) when given.
+  void announce(const std::optional<slam::Pose2>& T_map_sensor, const std::optional<slam::Pose2>& T_odom_sensor);
 
   ClientConfig config_;
   std::unique_ptr<Dds> dds_;

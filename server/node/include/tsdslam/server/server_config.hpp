@@ -17,6 +17,9 @@ struct RobotConfig {
   std::string name;
   /// Its sensor's pose in the map when it starts; none: the map origin.
   std::optional<slam::Pose2> T_map_sensor_start;
+  /// The robot's odometry when it was at T_map_sensor_start (a re-announce): its first scan is
+  /// predicted from there; none: the first scan is taken at T_map_sensor_start.
+  std::optional<slam::Pose2> T_odom_sensor_start;
   double footprint_half_size_m = 0.3;
   /// false: the server follows its odometry only and never integrates its scans.
   bool slam_enabled = true;
