@@ -312,15 +312,23 @@ CommandResult CommandClient::send(uint8_t kind, const std::string& robot,
   dds::CopyBounded(c.path, path);
   result.sent = dds_->writer.write(c);
   if (!result.sent) return result;
-  WaitFor([&] {
-    dds_->reply_reader.takeEach([&](const tsdslam_wire_CommandReply& r, const dds_sample_info_t&) {
-      if (r.id != c.id || std::memcmp(r.sender, own.v, sizeof r.sender) != 0) return;  // not ours
-      result.answered = true;
-      result.accepted = r.accepted;
-      result.detail = dds::FromBounded(r.detail);
-    });
-    return result.answered;
-  }, std::max(0.0, left_s()));
+  // Matched on this side is not yet matched on the server's (with DDS Security the server's
+  // side waits for this participant's keys): the command, or its volatile reply, can be lost in
+  // that moment. The same command (the same id) goes out again every kResendS until answered;
+  // the commands are idempotent (a pose set twice, a map saved twice to the same place).
+  constexpr double kResendS = 3.0;
+  while (!result.answered && left_s() > 0.0) {
+    WaitFor([&] {
+      dds_->reply_reader.takeEach([&](const tsdslam_wire_CommandReply& r, const dds_sample_info_t&) {
+        if (r.id != c.id || std::memcmp(r.sender, own.v, sizeof r.sender) != 0) return;  // not ours
+        result.answered = true;
+        result.accepted = r.accepted;
+        result.detail = dds::FromBounded(r.detail);
+      });
+      return result.answered;
+    }, std::max(0.0, std::min(kResendS, left_s())));
+    if (!result.answered && left_s() > 0.0) dds_->writer.write(c);
+  }
   return result;
 }
 
