@@ -1,6 +1,7 @@
 #include "tsdslam/sim/wall_coverage.hpp"
 
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -37,13 +38,11 @@ WallCoverage CheckWallCoverage(const World& world, const slam::OccupancyGrid& ma
                                const std::vector<slam::Pose2>& T_world_sensor, const WallCoverageConfig& config) {
   if (const std::string why = config.validate(); !why.empty()) throw std::invalid_argument("WallCoverageConfig: " + why);
   WallCoverage result;
-  const Eigen::Vector2d* last = nullptr;
-  Eigen::Vector2d last_taken;
+  std::optional<Eigen::Vector2d> last_taken;
   for (const slam::Pose2& pose : T_world_sensor) {
     const Eigen::Vector2d at = pose.translation();
-    if (last != nullptr && (at - *last).norm() < config.pose_spacing_m) continue;
+    if (last_taken && (at - *last_taken).norm() < config.pose_spacing_m) continue;
     last_taken = at;
-    last = &last_taken;
     ++result.poses;
     for (int k = 0; k < config.rays; ++k) {
       const double angle = 2.0 * M_PI * k / config.rays;
