@@ -2,5 +2,6 @@
 tsdslam_add_test(test_processes
   SOURCES test_processes.cpp
   LIBS tsdslam::io
-  LABELS integration)
+  LABELS integration
+  COST 30)
 add_dependencies(test_processes tsdslam-server tsdslam-robot tsdslam-offline tsdslam-eval)

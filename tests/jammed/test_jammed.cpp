@@ -120,29 +120,30 @@ TEST(JammedLink, At256kbit10PercentLossPoseRateAndErrorHold) {
   EXPECT_LE(*error, 0.05) << jammed.json;
 }
 
-// A blackout of 3 minutes (the link cut both ways, 100 % loss) on the same 256 kbit/s, 10 % loss
-// link, 20 s into the robot's run; the robot keeps driving its round through it and for 15 s
-// after. About 4 minutes.
-TEST(JammedLink, AfterABlackoutOf3MinutesTrackingResumesWithinFiveSeconds) {
-  const LinkRun run = RunLink("256kbit", 10, /*constrained=*/true, "--blackout 20 180 --duration 215");
+// A blackout of 75 s (the link cut both ways, 100 % loss: over a minute, and seven times the
+// DDS lease, so both sides drop each other) on the same 256 kbit/s, 10 % loss link, 20 s into
+// the robot's run; the robot keeps driving its round through it and for 15 s after. About
+// 2 minutes. Longer cuts: deploy/jammed/run-link.sh --blackout 20 180 (docs/benchmarks.md).
+TEST(JammedLink, AfterABlackoutOfOverAMinuteTrackingResumesWithinFiveSeconds) {
+  const LinkRun run = RunLink("256kbit", 10, /*constrained=*/true, "--blackout 20 75 --duration 110");
   if (run.exit_code == 77) GTEST_SKIP() << SkipReason(run);
   ASSERT_EQ(run.exit_code, 0) << "run-link.sh --blackout failed; files in " << run.dir << "\n"
                               << run.stderr_text << run.json;
-  std::printf("blackout 180 s: %s\n", run.json.c_str());
+  std::printf("blackout 75 s: %s\n", run.json.c_str());
   auto figure = [&](const char* key) {
     const auto v = JsonNumber(run.json, key);
     EXPECT_TRUE(v) << key << " missing; files in " << run.dir << "\n" << run.json;
     return v.value_or(std::nan(""));
   };
-  // The link was really cut for the 3 minutes.
-  EXPECT_GE(figure("blackout_s"), 180.0) << run.json;
+  // The link was really cut for the 75 s.
+  EXPECT_GE(figure("blackout_s"), 75.0) << run.json;
   EXPECT_EQ(figure("blackout_poses_during"), 0) << run.json;
   // Poses, and then tracking, within 5 s of the link's return.
   EXPECT_LE(figure("blackout_first_pose_after_s"), 5.0) << run.json;
   EXPECT_LE(figure("blackout_tracking_after_s"), 5.0) << run.json;
   // The same client carried on: one run, or a second one bridged with odometry; never taken for
-  // a restarted client (that would re-localize without odometry, from where the robot was 3
-  // minutes before).
+  // a restarted client (that would re-localize without odometry, from where the robot was
+  // before the cut).
   EXPECT_EQ(run.json.find("client restarted"), std::string::npos) << run.json;
   // Accuracy over the whole run and after the blackout.
   EXPECT_LE(figure("ate_rmse_m"), 0.05) << run.json;
