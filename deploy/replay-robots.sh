@@ -4,7 +4,10 @@
 # trajectories against the log's relations (each robot's stamps moved forward again): the
 # trajectories the server wrote (DIR/server/rK.tum, after every correction) and the poses the
 # robots received (DIR/rK.client.tum). --offline runs the same robots through one tsdslam-offline
-# (one --log per robot) instead. Prints one line per score and writes DIR/scores.txt.
+# (one --log per robot) instead; it also scores each pose as it was known at its scan (every
+# correction applied at once: what the live estimate knew then, which bounds the poses robots
+# receive).
+# Prints one line per score and writes DIR/scores.txt.
 # usage: deploy/replay-robots.sh DIR [--offline] [--speed X] [--no-lockstep] [--gaps "S ..." [--gaps-every N]]
 #          [--server-arg ARG]... [--offline-arg ARG]...
 #   --speed X      replay pace, times the log's (default 50)
@@ -52,11 +55,17 @@ score() {  # score LABEL TRAJECTORY
 if [ "$offline" = 1 ]; then
   logs=()
   for name in "${names[@]}"; do logs+=(--log "$dir/$name.clf"); done
-  "$bin/tsdslam-offline" "${logs[@]}" --trajectory "$dir/offline.tum" --quiet ${offline_args[@]+"${offline_args[@]}"} \
-    > "$dir/offline.log"
-  for name in "${names[@]}"; do cp "$dir/offline.$name.tum" "$dir/$name.offline.tum" 2>/dev/null || cp "$dir/offline.tum" "$dir/$name.offline.tum"; done
+  "$bin/tsdslam-offline" "${logs[@]}" --trajectory "$dir/offline.tum" --live-trajectory "$dir/live.tum" --quiet \
+    ${offline_args[@]+"${offline_args[@]}"} > "$dir/offline.log"
+  for name in "${names[@]}"; do
+    for kind in offline live; do
+      cp "$dir/$kind.$name.tum" "$dir/$name.$kind.tum" 2>/dev/null || cp "$dir/$kind.tum" "$dir/$name.$kind.tum"
+    done
+  done
   merge .offline.tum "$dir/merged.offline.tum"
+  merge .live.tum "$dir/merged.live.tum"
   score "offline ($(grep -o '[0-9]* loops closed' "$dir/offline.log"))" "$dir/merged.offline.tum"
+  score "offline, each pose as known at its scan" "$dir/merged.live.tum"
   exit 0
 fi
 
