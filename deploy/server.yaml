@@ -25,6 +25,10 @@ server:
   accept_announced_robots: true
   # a robot joining an existing map integrates after this many accepted registrations in a row
   join_min_accepted_scans: 3
+  # a registration that moves the pose farther than this from its prediction re-localized the robot: it re-joins (join_min_accepted_scans) before it writes again (0: off)
+  rejoin_min_correction_m: 0.25
+  # ... or turns it more than this (a slipped heading; 0: off)
+  rejoin_min_correction_rad: 0.1
   # a scan stamped this far after the robot's previous one starts a new run (a pause: it re-localizes before it maps again)
   max_stamp_jump_s: 60
   # map.pgm/.yaml/.png and NAME.tum are written here on shutdown; `save map` commands only write under it
@@ -131,7 +135,7 @@ localizer:
   # a return ending this much in front of the mapped surface on its bearing contradicts observed free space
   contradiction_margin_m: 0.3
   # a failed registration is integrated at the prediction only up to this fraction of contradicting returns
-  guard_max_contradiction_ratio: 0.45
+  guard_max_contradiction_ratio: 0.3
   # registration guard (tilted LIDAR): a suspended robot integrates again after this many clean scans in a row (0: guard off)
   guard_resume_scans: 10
   # guard evidence per scan: phantom ratio (capped) minus this; also the most phantoms a clean scan has

@@ -62,7 +62,7 @@ localizer:
   # a return ending this much in front of the mapped surface on its bearing contradicts observed free space
   contradiction_margin_m: 0.3
   # a failed registration is integrated at the prediction only up to this fraction of contradicting returns
-  guard_max_contradiction_ratio: 0.45
+  guard_max_contradiction_ratio: 0.3
   # registration guard (tilted LIDAR): a suspended robot integrates again after this many clean scans in a row (0: guard off)
   guard_resume_scans: 10
   # guard evidence per scan: phantom ratio (capped) minus this; also the most phantoms a clean scan has

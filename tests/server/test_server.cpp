@@ -15,6 +15,7 @@
 #include "tsdslam/server/server.hpp"
 #include "tsdslam/sim/robot_simulator.hpp"
 #include "tsdslam/sim/scenario.hpp"
+#include "tsdslam/sim/wall_coverage.hpp"
 #include "tsdslam/slam/occupancy.hpp"
 
 namespace tsdslam {
@@ -151,6 +152,86 @@ TEST_F(ServerTest, TracksASimulatedRobotAndAnswersOnlyIt) {
     EXPECT_EQ(r.counters.localized, 200u);
     EXPECT_GT(r.counters.integrated, 20u);
   }
+}
+
+// A robot whose odometry turns at once by slip_deg (a wheel lifting off, a gyro glitch) in the
+// room it has mapped, 150 scans into its run, then drives on for 250 scans: how many of its
+// poses after the slip came back lost, its largest position and heading error over the last 100,
+// and the map's occupied cells with no wall of the world within 0.1 m (a rotated copy of the room
+// drawn in shows there).
+struct SlipRun {
+  int lost = 0, after = 0;
+  double end_error_m = 0.0, end_heading_error_rad = 0.0;
+  sim::MapPhantoms phantoms;
+};
+
+class HeadingSlipTest : public ServerTest {
+ protected:
+  SlipRun drive(double slip_deg) {
+    SlipRun run;
+    client::RobotClient a(clientConfig(0));
+    EXPECT_TRUE(a.waitForServer(10.0));
+    sim::RobotSimulator sim(scenario_, 0);
+    constexpr int kSlipAt = 150, kScans = 400;
+    std::optional<slam::Pose2> D_odom;  // the slip, applied to every odometry pose from kSlipAt on
+    client::PoseUpdate pose;
+    for (int k = 0; k < kScans; ++k) {
+      auto s = sim.next();
+      if (!s || !s->scan.T_odom_sensor) {
+        ADD_FAILURE() << "the simulator gave no scan with odometry at " << k;
+        return run;
+      }
+      if (k == kSlipAt) {
+        // A turn about the robot where it stands: the odometry's later motions stay right.
+        const slam::Pose2& T = *s->scan.T_odom_sensor;
+        D_odom = T * slam::Pose2{0.0, 0.0, slip_deg * M_PI / 180.0} * T.inverse();
+      }
+      if (D_odom) s->scan.T_odom_sensor = *D_odom * *s->scan.T_odom_sensor;
+      if (!SendAndWait(a, s->scan, &pose)) {
+        ADD_FAILURE() << "no pose for scan " << k;
+        return run;
+      }
+      if (k < kSlipAt) continue;
+      ++run.after;
+      if (pose.state == tsdslam_wire_STATE_LOST) ++run.lost;
+      if (k >= kScans - 100) {
+        run.end_error_m = std::max(run.end_error_m, (pose.T_map_sensor.translation() - s->T_world_sensor.translation()).norm());
+        run.end_heading_error_rad = std::max(run.end_heading_error_rad,
+                                             std::abs(slam::WrapAngle(pose.T_map_sensor.theta - s->T_world_sensor.theta)));
+      }
+    }
+    EXPECT_TRUE(server_->waitUntilIdle(10.0));
+    run.phantoms = sim::CheckMapPhantoms(scenario_.world, server_->exportMap(), 0.1);
+    std::printf("heading slip of %.0f deg: %d of %d poses after it lost; last 100: largest error %.4f m, %.2f deg; "
+                "map: %d of %d occupied cells (%.2f %%) with no wall within 0.1 m\n",
+                slip_deg, run.lost, run.after, run.end_error_m, run.end_heading_error_rad * 180.0 / M_PI,
+                run.phantoms.phantom, run.phantoms.occupied, 100.0 * run.phantoms.ratio());
+    return run;
+  }
+};
+
+// 20 deg: the first match after the slip settles half-way (7 deg) and the next corrects the rest
+// (13 deg). Both moved the pose far from its prediction, so neither is drawn in: the robot re-joins
+// (TrackerConfig::rejoin_min_correction_*) and tracks on. Without the re-join 12 % of the map's
+// occupied cells were a rotated copy. No slip: 1.1 % (furniture edges, noise).
+TEST_F(HeadingSlipTest, ARobotWhoseHeadingSlips20DegTracksOnAndDrawsNoRotatedCopy) {
+  const SlipRun run = drive(20.0);
+  EXPECT_EQ(run.lost, 0);
+  EXPECT_LT(run.end_error_m, 0.05);
+  EXPECT_LT(run.end_heading_error_rad, 1.0 * M_PI / 180.0);
+  EXPECT_LT(run.phantoms.ratio(), 0.02);
+}
+
+// 25 deg: registration fails from the slip on and the robot is reported lost. Its first scan
+// after the slip, dead-reckoned at the slipped prediction, contradicts the map with 44 % of its
+// returns and is not drawn in (LocalizerConfig::guard_max_contradiction_ratio; at 0.45 it was, and
+// 18 % of the map's occupied cells were a rotated copy). The robot is not found again: the
+// registration guard takes the contradicting returns that move with it for a tilted LIDAR's and
+// holds its loop-search probes back.
+TEST_F(HeadingSlipTest, ARobotWhoseHeadingSlips25DegIsReportedLostAndDrawsNoRotatedCopy) {
+  const SlipRun run = drive(25.0);
+  EXPECT_GE(run.lost, run.after - 5);
+  EXPECT_LT(run.phantoms.ratio(), 0.02);
 }
 
 TEST_F(ServerTest, StoppingSlamFreezesTheMapAndResumingTracksAgain) {

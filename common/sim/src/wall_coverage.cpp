@@ -1,5 +1,6 @@
 #include "tsdslam/sim/wall_coverage.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <sstream>
@@ -32,7 +33,30 @@ bool OccupiedNear(const slam::OccupancyGrid& map, const Eigen::Vector2d& p, doub
   return false;
 }
 
+double DistanceToSegment(const Eigen::Vector2d& p, const Segment& s) {
+  const Eigen::Vector2d d = s.b_m - s.a_m;
+  const double length2 = d.squaredNorm();
+  const double t = length2 > 0.0 ? std::clamp((p - s.a_m).dot(d) / length2, 0.0, 1.0) : 0.0;
+  return (s.a_m + t * d - p).norm();
+}
+
 }  // namespace
+
+MapPhantoms CheckMapPhantoms(const World& world, const slam::OccupancyGrid& map, double tolerance_m) {
+  if (!(tolerance_m >= 0.0)) throw std::invalid_argument("CheckMapPhantoms: tolerance_m must not be negative");
+  MapPhantoms result;
+  for (int iy = 0; iy < map.height; ++iy) {
+    for (int ix = 0; ix < map.width; ++ix) {
+      if (map.at(ix, iy) != slam::OccupancyGrid::kOccupied) continue;
+      ++result.occupied;
+      const Eigen::Vector2d c = map.cellCenter(ix, iy);
+      const bool near = std::any_of(world.walls.begin(), world.walls.end(),
+                                    [&](const Segment& w) { return DistanceToSegment(c, w) <= tolerance_m; });
+      if (!near) ++result.phantom;
+    }
+  }
+  return result;
+}
 
 WallCoverage CheckWallCoverage(const World& world, const slam::OccupancyGrid& map,
                                const std::vector<slam::Pose2>& T_world_sensor, const WallCoverageConfig& config) {

@@ -31,6 +31,9 @@ const char* TrackingStateName(TrackingState state) {
 
 std::string TrackerConfig::validate() const {
   if (join_min_accepted_scans < 0) return "join_min_accepted_scans must not be negative";
+  if (!(rejoin_min_correction_m >= 0.0) || !(rejoin_min_correction_rad >= 0.0)) {
+    return "rejoin_min_correction_m and rejoin_min_correction_rad must not be negative";
+  }
   if (!(founding_window_s >= 0.0)) return "founding_window_s must not be negative";
   return {};
 }
@@ -127,8 +130,18 @@ TrackResult RobotTracker::track(const TsdGrid& grid, const LaserScan& scan, cons
   if (localized.seeded) {
     joined_ = true;
   } else if (reg.accepted) {
-    ++accepted_in_row_;
-    if (accepted_in_row_ >= config_.join_min_accepted_scans) joined_ = true;
+    const Pose2 correction = Between(localized.T_map_sensor_guess, localized.T_map_sensor);
+    result.relocalized = (config_.rejoin_min_correction_m > 0.0 &&
+                          std::hypot(correction.x, correction.y) > config_.rejoin_min_correction_m) ||
+                         (config_.rejoin_min_correction_rad > 0.0 &&
+                          std::abs(correction.theta) > config_.rejoin_min_correction_rad);
+    if (result.relocalized) {
+      joined_ = false;  // a robot that never joined keeps joining; one that did re-joins
+      accepted_in_row_ = 0;
+    } else {
+      ++accepted_in_row_;
+    }
+    if (accepted_in_row_ >= config_.join_min_accepted_scans && accepted_in_row_ > 0) joined_ = true;
     if (std::abs(reg.information.determinant()) > 1e-12) result.covariance = reg.information.inverse();
   } else {
     accepted_in_row_ = 0;

@@ -111,6 +111,8 @@ std::vector<io::yaml::Binding> ServerBindings(ServerConfig* c) {
       Bind("founding_window_s", &c->slam.tracker.founding_window_s, "robots with a start pose whose first scan comes this soon after the map's first seed it with it"),
       Bind("accept_announced_robots", &c->accept_announced_robots, "robots not listed below may join by announcing themselves"),
       Bind("join_min_accepted_scans", &c->slam.tracker.join_min_accepted_scans, "a robot joining an existing map integrates after this many accepted registrations in a row"),
+      Bind("rejoin_min_correction_m", &c->slam.tracker.rejoin_min_correction_m, "a registration that moves the pose farther than this from its prediction re-localized the robot: it re-joins (join_min_accepted_scans) before it writes again (0: off)"),
+      Bind("rejoin_min_correction_rad", &c->slam.tracker.rejoin_min_correction_rad, "... or turns it more than this (a slipped heading; 0: off)"),
       Bind("max_stamp_jump_s", &c->max_stamp_jump_s, "a scan stamped this far after the robot's previous one starts a new run (a pause: it re-localizes before it maps again)"),
       Bind("output_dir", &c->output_dir, "map.pgm/.yaml/.png and NAME.tum are written here on shutdown; `save map` commands only write under it"),
       Bind("snapshot_interval_s", &c->snapshot_interval_s, "a snapshot (map, robots, trajectories) is written this often and at shutdown (0: only at shutdown)"),
@@ -227,6 +229,7 @@ std::string ServerConfig::validate() const {
   }
   if (!(slam.tracker.founding_window_s >= 0.0)) return "server.founding_window_s must be >= 0";
   if (slam.tracker.join_min_accepted_scans < 1) return "server.join_min_accepted_scans must be >= 1";
+  if (auto why = slam.tracker.validate(); !why.empty()) return "server." + why;
   if (!(map_rebuild_interval_s >= 0.0)) return "server.map_rebuild_interval_s must be >= 0";
   if (!(refine_after_idle_s >= 0.0)) return "server.refine_after_idle_s must be >= 0";
   if (!(max_stamp_jump_s > 0.0)) return "server.max_stamp_jump_s must be positive";

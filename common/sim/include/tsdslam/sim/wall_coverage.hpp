@@ -34,6 +34,18 @@ struct WallCoverage {
   double ratio() const { return seen > 0 ? static_cast<double>(mapped) / seen : 0.0; }
 };
 
+/// Walls a map holds where the world has none: its occupied cells whose centre lies farther than
+/// tolerance_m from every wall. A robot that kept mapping with a wrong pose (a slipped heading)
+/// draws a rotated or shifted copy of the building: those cells show here.
+struct MapPhantoms {
+  int occupied = 0;  // occupied cells in the map
+  int phantom = 0;   // of them: no wall within tolerance_m
+  double ratio() const { return occupied > 0 ? static_cast<double>(phantom) / occupied : 0.0; }
+};
+
+/// Throws std::invalid_argument when tolerance_m is negative.
+MapPhantoms CheckMapPhantoms(const World& world, const slam::OccupancyGrid& map, double tolerance_m = 0.1);
+
 /// Throws std::invalid_argument when the config is invalid.
 WallCoverage CheckWallCoverage(const World& world, const slam::OccupancyGrid& map,
                                const std::vector<slam::Pose2>& T_world_sensor, const WallCoverageConfig& config = {});

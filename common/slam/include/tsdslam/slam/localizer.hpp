@@ -90,8 +90,11 @@ struct LocalizerConfig {
   /// predicts on its bearing, in a cell the map has seen free, contradicts observed free space.
   double contradiction_margin_m = 0.3;
   /// A failed registration is dead-reckoned (integrate_unregistered) only up to this fraction of
-  /// contradicting returns; the guard below does not use it.
-  double guard_max_contradiction_ratio = 0.45;
+  /// contradicting returns; the guard below does not use it. A robot whose heading slipped 25 deg
+  /// predicts its first scan after the slip with 44 % of its returns contradicting the map: at
+  /// 0.45 that scan was drawn in, a rotated copy of the room (`ctest -R HeadingSlips`). Offline, on
+  /// intel, aces and csail-raw, no failed registration is dead-reckoned at 0.45 or at 0.3.
+  double guard_max_contradiction_ratio = 0.3;
 
   /// Registration guard (the paper's Section 6.2: a LIDAR tilted towards the floor), on by
   /// default. It does not act on the contradiction ratio alone: real clutter contradicts as many

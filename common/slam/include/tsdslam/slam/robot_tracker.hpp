@@ -39,6 +39,15 @@ struct TrackerConfig {
   /// first scan found the map with it: their first scan is integrated at the start pose without
   /// matching (robots switched on together). Later robots localize in the map first.
   double founding_window_s = 1.0;
+  /// A registration that moves the pose farther than this from its prediction (the odometry's,
+  /// or the motion model's) re-localized the robot rather than tracked it: a slipped heading, a
+  /// wheel off the floor. Its scan is not integrated, and the robot writes again only after
+  /// join_min_accepted_scans registrations in a row that stay within these (joining meanwhile):
+  /// the first match after a slip can settle half-way, at an angle, and would draw a rotated
+  /// copy of the room into the map. On the real logs tracking never corrects more than 5 deg and
+  /// 0.25 m but for one scan of aces and one of csail-raw. 0: off.
+  double rejoin_min_correction_m = 0.25;
+  double rejoin_min_correction_rad = 0.1;
 
   std::string validate() const;
 };
@@ -56,6 +65,9 @@ struct TrackResult {
   bool failed = false;
   /// Beams that end on another robot, left out of the registration.
   int beams_on_robots = 0;
+  /// The registration moved the pose beyond TrackerConfig::rejoin_min_correction_*: the robot
+  /// re-joins (kJoining) before it writes into the map again.
+  bool relocalized = false;
 };
 
 class RobotTracker {

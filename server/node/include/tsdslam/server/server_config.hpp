@@ -127,8 +127,8 @@ struct ServerConfig {
   /// The ROS 2 bridge (tsdslam-server --ros2).
   Ros2Config ros2;
   /// The SLAM core's settings. Refinement runs when the robots rest (refine_after_idle_s) and
-  /// when the server writes its outputs after shutting down. Keys server.founding_window_s and server.join_min_accepted_scans
-  /// set slam.tracker's. Unlike tsdslam-offline, whose only output is the final trajectory, the
+  /// when the server writes its outputs after shutting down. Keys server.founding_window_s,
+  /// server.join_min_accepted_scans and server.rejoin_min_correction_* set slam.tracker's. Unlike tsdslam-offline, whose only output is the final trajectory, the
   /// server has robots receiving poses as it goes: corrections reach tracking (and so those
   /// poses) only when a robot's map around it is off by more than 0.3 m / 0.06 rad, or has moved
   /// by more than 1 m / 0.2 rad, and a node made within 0.3 m of an older one lets its scan go
