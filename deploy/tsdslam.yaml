@@ -91,6 +91,14 @@ localizer:
   no_odometry_window_translation_m: 0.8
   # correlative window half-angle without odometry
   no_odometry_window_rotation_rad: 0.45
+  # after this many failed registrations in a row the search widens to the lost window (0: never)
+  lost_after_failed_scans: 0
+  # lost: correlative window half-width, and both stages' prior sigma
+  lost_window_translation_m: 1
+  # lost: correlative window half-angle, and both stages' prior sigma (a slipped heading)
+  lost_window_rotation_rad: 0.8
+  # lost: the wide search's match is taken only when ICP matched at least this fraction of the scan
+  lost_min_inlier_ratio: 0.7
   # uncertainty of the prediction without odometry
   no_odometry_sigma_translation_m: 0.5
   # uncertainty of the predicted heading without odometry

@@ -222,16 +222,34 @@ TEST_F(HeadingSlipTest, ARobotWhoseHeadingSlips20DegTracksOnAndDrawsNoRotatedCop
   EXPECT_LT(run.phantoms.ratio(), 0.02);
 }
 
-// 25 deg: registration fails from the slip on and the robot is reported lost. Its first scan
-// after the slip, dead-reckoned at the slipped prediction, contradicts the map with 44 % of its
-// returns and is not drawn in (LocalizerConfig::guard_max_contradiction_ratio; at 0.45 it was, and
-// 18 % of the map's occupied cells were a rotated copy). The robot is not found again: the
-// registration guard takes the contradicting returns that move with it for a tilted LIDAR's and
-// holds its loop-search probes back.
+// 25 deg: beyond the tracking window, so registration fails from the slip on and the robot is
+// reported lost. Its first scan after the slip, dead-reckoned at the slipped prediction,
+// contradicts the map with 44 % of its returns and is not drawn in
+// (LocalizerConfig::guard_max_contradiction_ratio; at 0.45 it was: 18 % of the map's occupied
+// cells a rotated copy). It stays lost: the guard takes its contradicting returns, which move
+// with it, for a tilted LIDAR's and holds its loop-search probes back.
 TEST_F(HeadingSlipTest, ARobotWhoseHeadingSlips25DegIsReportedLostAndDrawsNoRotatedCopy) {
   const SlipRun run = drive(25.0);
   EXPECT_GE(run.lost, run.after - 5);
   EXPECT_LT(run.phantoms.ratio(), 0.02);
+}
+
+// With the lost search on (LocalizerConfig::lost_after_failed_scans 6; off by default, see
+// there) the robot is found again after 6 failures, re-joins and tracks on, at 25 and at 45 deg.
+TEST_F(HeadingSlipTest, WithTheLostSearchARobotWhoseHeadingSlips25Or45DegIsFoundAgain) {
+  for (const double slip_deg : {25.0, 45.0}) {
+    server_->shutdown();
+    config_.slam.localizer.lost_after_failed_scans = 6;
+    config_.output_dir = ::testing::TempDir() + "/server-test-slip-" + std::to_string(static_cast<int>(slip_deg));
+    server_ = std::make_unique<server::Server>(config_);
+    server_->start();
+    const SlipRun run = drive(slip_deg);
+    EXPECT_GE(run.lost, 1) << slip_deg << " deg";
+    EXPECT_LE(run.lost, 20) << slip_deg << " deg";  // a second at 20 Hz
+    EXPECT_LT(run.end_error_m, 0.05) << slip_deg << " deg";
+    EXPECT_LT(run.end_heading_error_rad, 1.0 * M_PI / 180.0) << slip_deg << " deg";
+    EXPECT_LT(run.phantoms.ratio(), 0.02) << slip_deg << " deg";
+  }
 }
 
 TEST_F(ServerTest, StoppingSlamFreezesTheMapAndResumingTracksAgain) {

@@ -18,6 +18,11 @@ std::string LocalizerConfig::validate() const {
   else if (!search.empty()) why << "correlative: " << search;
   else if (!(prediction_check_weight >= 0.0 && prediction_check_min_sigma >= 0.0)) why << "prediction_check_weight and prediction_check_min_sigma must be >= 0";
   else if (!(match_max_range_m > 0.0)) why << "match_max_range_m must be positive";
+  else if (lost_after_failed_scans < 0 || !(lost_window_translation_m > 0.0) ||
+           !(lost_window_rotation_rad > 0.0 && lost_window_rotation_rad <= 3.2) ||
+           !(lost_min_inlier_ratio >= 0.0 && lost_min_inlier_ratio <= 1.0))
+    why << "lost_after_failed_scans must be >= 0, lost_window_translation_m positive, lost_window_rotation_rad in (0, 3.2] "
+           "and lost_min_inlier_ratio in [0, 1]";
   else if (smoothing_half_window_beams < 0 || !(smoothing_max_residual_m > 0.0)) why << "smoothing_half_window_beams must be >= 0 and smoothing_max_residual_m positive";
   else if (!(model_fov_margin_rad >= 0.0)) why << "model_fov_margin_rad must be >= 0";
   else if (!(contradiction_margin_m > 0.0)) why << "contradiction_margin_m must be positive";
@@ -280,6 +285,11 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
     rc.prior_sigma_translation_m = config_.no_odometry_sigma_translation_m;
     rc.prior_sigma_rotation_rad = config_.no_odometry_sigma_rotation_rad;
   }
+  const bool lost = config_.lost_after_failed_scans > 0 && failed_in_row_ >= config_.lost_after_failed_scans;
+  if (lost) {
+    rc.prior_sigma_translation_m = std::max(rc.prior_sigma_translation_m, config_.lost_window_translation_m);
+    rc.prior_sigma_rotation_rad = std::max(rc.prior_sigma_rotation_rad, config_.lost_window_rotation_rad);
+  }
   // With odometry the prediction is usually inside ICP's basin: register from it first and
   // search only when that does not hold up.
   bool search = config_.use_correlative;
@@ -301,6 +311,12 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
       cc.window_rotation_rad = config_.no_odometry_window_rotation_rad;
       cc.prior_sigma_translation_m = config_.no_odometry_sigma_translation_m;
       cc.prior_sigma_rotation_rad = config_.no_odometry_sigma_rotation_rad;
+    }
+    if (lost) {
+      cc.window_translation_m = std::max(cc.window_translation_m, config_.lost_window_translation_m);
+      cc.window_rotation_rad = std::max(cc.window_rotation_rad, config_.lost_window_rotation_rad);
+      cc.prior_sigma_translation_m = std::max(cc.prior_sigma_translation_m, config_.lost_window_translation_m);
+      cc.prior_sigma_rotation_rad = std::max(cc.prior_sigma_rotation_rad, config_.lost_window_rotation_rad);
     }
     result.prealignment = MatchCorrelative(points, model, guess, cc);
     const Registration searched = RegisterPointToLine(points, model, result.prealignment.T_map_sensor, rc);
@@ -329,6 +345,15 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
     }
   } else if (!registered) {
     result.registration = RegisterPointToLine(points, model, guess, rc);
+  }
+  // A wide search finds something almost anywhere: only a match that explains most of the scan
+  // is taken.
+  if (lost && result.registration.accepted && result.registration.inlier_ratio < config_.lost_min_inlier_ratio) {
+    std::ostringstream why;
+    why << "lost: the wide search's match has an inlier ratio of only " << result.registration.inlier_ratio;
+    result.registration.accepted = false;
+    result.registration.T_map_sensor = guess;
+    result.registration.failure = why.str();
   }
   // The contradiction check costs a pass over the scan: only when the guard or the decision to
   // integrate a failed registration needs it.
@@ -383,6 +408,7 @@ LocalizeResult Localizer::localize(const TsdGrid& grid, const LaserScan& scan) {
                                     : result.registration.T_map_sensor;
   }
   T_map_sensor_ = result.T_map_sensor;
+  failed_in_row_ = result.registration.accepted ? 0 : failed_in_row_ + 1;
 
   // A failed registration with an odometry prediction still maps what the scan shows, at the
   // prediction, unless the scan contradicts the map there: otherwise the map stops growing where

@@ -136,12 +136,15 @@ TrackResult RobotTracker::track(const TsdGrid& grid, const LaserScan& scan, cons
                          (config_.rejoin_min_correction_rad > 0.0 &&
                           std::abs(correction.theta) > config_.rejoin_min_correction_rad);
     if (result.relocalized) {
-      joined_ = false;  // a robot that never joined keeps joining; one that did re-joins
+      rejoining_ = joined_;  // a robot that never joined keeps joining
       accepted_in_row_ = 0;
     } else {
       ++accepted_in_row_;
+      if (accepted_in_row_ >= config_.join_min_accepted_scans) {
+        joined_ = true;
+        rejoining_ = false;
+      }
     }
-    if (accepted_in_row_ >= config_.join_min_accepted_scans && accepted_in_row_ > 0) joined_ = true;
     if (std::abs(reg.information.determinant()) > 1e-12) result.covariance = reg.information.inverse();
   } else {
     accepted_in_row_ = 0;
@@ -152,8 +155,9 @@ TrackResult RobotTracker::track(const TsdGrid& grid, const LaserScan& scan, cons
   result.failed = !localized.seeded && (!reg.accepted || contradicted);
   result.state = !joined_ ? TrackingState::kJoining
                  : failed_registration ? TrackingState::kLost
-                                       : TrackingState::kTracking;
-  result.integrate = joined_ && localized.integrate;
+                 : rejoining_ ? TrackingState::kJoining
+                              : TrackingState::kTracking;
+  result.integrate = joined_ && !rejoining_ && localized.integrate;
   return result;
 }
 

@@ -52,6 +52,20 @@ struct LocalizerConfig {
   /// Its window without odometry (the motion since the last scan is then unknown).
   double no_odometry_window_translation_m = 0.8;
   double no_odometry_window_rotation_rad = 0.45;
+  /// Lost: after lost_after_failed_scans failed registrations in a row (0: never) the search
+  /// window widens to this, and both stages' priors to its half-widths: a robot whose heading
+  /// slipped past the usual window is off by an angle no motion model accounts for, and searching
+  /// from the odometry again and again finds nothing (`ctest -R HeadingSlip`: at 6, slips of 25
+  /// and 45 deg are found again; at 0 the robot stays lost). What the wide search finds still
+  /// passes the guard and, being far from the prediction, re-joins before it is written
+  /// (TrackerConfig::rejoin_min_correction_*). Off by default: outdoors (freiburg-campus) it
+  /// snaps to wrong places, 8 - 25 m mean relation error against 0.40 m without it.
+  int lost_after_failed_scans = 0;
+  double lost_window_translation_m = 1.0;
+  double lost_window_rotation_rad = 0.8;
+  /// ... and its match is taken only when ICP matched at least this fraction of the scan: a
+  /// search that wide finds some fit almost anywhere, outdoors above all.
+  double lost_min_inlier_ratio = 0.7;
   /// Uncertainty of the prediction without odometry (both stages' priors).
   double no_odometry_sigma_translation_m = 0.5;
   double no_odometry_sigma_rotation_rad = 0.3;
@@ -199,6 +213,7 @@ class Localizer {
   std::optional<Pose2> last_integrated_;
   std::optional<double> last_stamp_s_;
   double mean_interval_s_ = -1.0;  // running mean of the scan intervals (< 0: none yet)
+  int failed_in_row_ = 0;          // registrations failed in a row (lost_after_failed_scans)
   // Guard state.
   bool suspended_ = false;
   double phantom_evidence_ = 0.0;

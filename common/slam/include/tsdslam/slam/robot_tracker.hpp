@@ -39,14 +39,16 @@ struct TrackerConfig {
   /// first scan found the map with it: their first scan is integrated at the start pose without
   /// matching (robots switched on together). Later robots localize in the map first.
   double founding_window_s = 1.0;
-  /// A registration that moves the pose farther than this from its prediction (the odometry's,
-  /// or the motion model's) re-localized the robot rather than tracked it: a slipped heading, a
-  /// wheel off the floor. Its scan is not integrated, and the robot writes again only after
-  /// join_min_accepted_scans registrations in a row that stay within these (joining meanwhile):
-  /// the first match after a slip can settle half-way, at an angle, and would draw a rotated
-  /// copy of the room into the map. On the real logs tracking never corrects more than 5 deg and
-  /// 0.25 m but for one scan of aces and one of csail-raw. 0: off.
-  double rejoin_min_correction_m = 0.25;
+  /// A registration that turns the pose more than rejoin_min_correction_rad (or moves it farther
+  /// than rejoin_min_correction_m) from its prediction (the odometry's, or the motion model's)
+  /// re-localized the robot rather than tracked it: a slipped heading, a wheel off the floor. Its
+  /// scan is not integrated, and the robot writes again only after join_min_accepted_scans
+  /// registrations in a row within these (state joining meanwhile): the first match after a
+  /// slip can settle half-way, at an angle, and would draw a rotated copy of the room into the
+  /// map. On intel, aces and csail-raw tracking never turns the pose more than 0.1 rad from its
+  /// prediction. The translation bound is off by default: at 0.25 m it held back the scans of
+  /// aces' robot coming back to mapped ground, and aces scored 0.058 m instead of 0.045. 0: off.
+  double rejoin_min_correction_m = 0.0;
   double rejoin_min_correction_rad = 0.1;
 
   std::string validate() const;
@@ -123,6 +125,7 @@ class RobotTracker {
   bool slam_enabled_ = true;
   bool has_pose_ = false;
   bool joined_ = false;
+  bool rejoining_ = false;  // relocalized (TrackerConfig::rejoin_min_correction_*): not writing
   int accepted_in_row_ = 0;
   uint64_t scans_seen_ = 0;
   std::optional<Pose2> dead_reckoning_odom_;  // while SLAM is off: the last scan's odometry
