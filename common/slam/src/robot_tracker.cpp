@@ -131,11 +131,11 @@ TrackResult RobotTracker::track(const TsdGrid& grid, const LaserScan& scan, cons
     joined_ = true;
   } else if (reg.accepted) {
     const Pose2 correction = Between(localized.T_map_sensor_guess, localized.T_map_sensor);
-    result.relocalized = (config_.rejoin_min_correction_m > 0.0 &&
+    const bool relocalized = (config_.rejoin_min_correction_m > 0.0 &&
                           std::hypot(correction.x, correction.y) > config_.rejoin_min_correction_m) ||
                          (config_.rejoin_min_correction_rad > 0.0 &&
                           std::abs(correction.theta) > config_.rejoin_min_correction_rad);
-    if (result.relocalized) {
+    if (relocalized) {
       rejoining_ = joined_;  // a robot that never joined keeps joining
       accepted_in_row_ = 0;
     } else {

@@ -47,7 +47,7 @@ struct TrackerConfig {
   /// slip can settle half-way, at an angle, and would draw a rotated copy of the room into the
   /// map. On intel, aces and csail-raw tracking never turns the pose more than 0.1 rad from its
   /// prediction. The translation bound is off by default: at 0.25 m it held back the scans of
-  /// aces' robot coming back to mapped ground, and aces scored 0.058 m instead of 0.045. 0: off.
+  /// aces' robot coming back to mapped ground, and `ctest -L accuracy` failed on aces. 0: off.
   double rejoin_min_correction_m = 0.0;
   double rejoin_min_correction_rad = 0.1;
 
@@ -67,9 +67,6 @@ struct TrackResult {
   bool failed = false;
   /// Beams that end on another robot, left out of the registration.
   int beams_on_robots = 0;
-  /// The registration moved the pose beyond TrackerConfig::rejoin_min_correction_*: the robot
-  /// re-joins (kJoining) before it writes into the map again.
-  bool relocalized = false;
 };
 
 class RobotTracker {
